@@ -17,6 +17,7 @@ import torch
 from baselines.learners.cql import CQL
 from baselines.learners.cql import Config as CQLConfig
 from benchmark import protocol
+from baselines.configs import resolve as resolve_config
 from benchmark.agent import AgentSpec, load_method
 from benchmark.evaluate import make_env
 from benchmark.runner.loop import load_data
@@ -41,6 +42,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--methods", default=FAMILY)
+    ap.add_argument("--profile", default="paper", help="whose method configs (paper defaults or cpu)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     p = protocol.get("doordrawer", "cpu")
@@ -53,7 +55,7 @@ def main() -> None:
         spec = AgentSpec("doordrawer", p.tasks, None, env.observation_space, env.action_space,
                          cache[m.data.view], None, 0)
         t = time.perf_counter()
-        agent = m(m.build_config(), spec)
+        agent = m(resolve_config(m, "doordrawer", args.profile), spec)
         build = time.perf_counter() - t
         rng = np.random.default_rng(0)
         agent.update(agent.sample(rng))

@@ -181,7 +181,7 @@ _PROFILES: dict[tuple[str, str], dict] = {
         eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING,
     ),
     ("doordrawer", "cpu"): dict(
-        images=False, train_steps=20_000, checkpoint_every=2_000, scored_checkpoints=1,
+        images=False, train_steps=10_000, checkpoint_every=2_000, scored_checkpoints=1,
         eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING + "; steps reduced (cpu)",
     ),
     ("doordrawer", "smoke"): dict(

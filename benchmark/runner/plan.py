@@ -60,7 +60,7 @@ def resolve_methods(methods: Iterable[str]) -> list[tuple[str, str]]:
 
 def plan(profile: str, suites: Sequence[str], methods: Sequence[str],
          seeds: Sequence[int] | None = None, tasks: Sequence[str] | None = None) -> list[RunSpec]:
-    """Every run of `methods` on `suites` at `profile` (seeds default to the protocol's).
+    """Every run of `methods` on `suites` at `profile`, seed-major (seeds default to the protocol's).
 
     Args:
         profile: Profile name.
@@ -76,15 +76,17 @@ def plan(profile: str, suites: Sequence[str], methods: Sequence[str],
         run_seeds = tuple(seeds) if seeds is not None else p.seeds
         run_tasks: Sequence[str | None] = [None] if p.multitask else [
             t for t in p.tasks if tasks is None or t in tasks]
-        for name, target in resolved:
-            for task in run_tasks:
-                for seed in run_seeds:
+        # Seeds outermost: a sweep cut short still has every method at the first seeds.
+        for seed in run_seeds:
+            for name, target in resolved:
+                for task in run_tasks:
                     runs.append(RunSpec(profile, suite, name, task, seed, target))
     return runs
 
 
 def is_done(run: RunSpec, results_root: Path) -> bool:
     """A run is done when its result validates and matches the current protocol and config."""
+    from baselines.configs import resolve as resolve_config
     from benchmark.agent import config_hash, load_method
 
     path = run.result_path(results_root)
@@ -94,7 +96,7 @@ def is_done(run: RunSpec, results_root: Path) -> bool:
         result = load_result(path)
     except ResultError:
         return False
-    current = config_hash(load_method(run.target).build_config())
+    current = config_hash(resolve_config(load_method(run.target), run.suite, run.profile))
     return (result.protocol_hash, result.config_hash) == (
         protocol_mod.get(run.suite, run.profile).hash, current)
 

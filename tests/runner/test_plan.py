@@ -49,3 +49,26 @@ def test_results_of_another_config_are_rerun(tmp_path):
     raw["config_hash"] = "f" * 16
     path.write_text(json.dumps(raw))
     assert pending([spec], tmp_path) == [spec]
+
+
+def test_profile_overrides_are_recorded_and_a_changed_file_reruns(tmp_path, monkeypatch):
+    import baselines.configs as configs
+    from benchmark.results import load_result
+
+    monkeypatch.setattr(configs, "HERE", tmp_path / "configs")
+    (tmp_path / "configs").mkdir()
+    override = tmp_path / "configs" / "toy-smoke.toml"
+    override.write_text("[methods.bc]\nhidden = [32]\n")
+    (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[0])
+    result = load_result(run(spec, tmp_path, tmp_path / "work", threads=1))
+    assert result.config["hidden"] == [32]
+    assert pending([spec], tmp_path) == []
+    configs._read.cache_clear()
+    override.write_text("[methods.bc]\nhidden = [16]\n")
+    assert pending([spec], tmp_path) == [spec]
+
+
+def test_plan_is_seed_major():
+    runs = plan("cpu", ["doordrawer"], ["uds", "cuds"], seeds=[0, 1])
+    assert [(r.seed, r.method) for r in runs] == [(0, "uds"), (0, "cuds"), (1, "uds"),
+                                                  (1, "cuds")]
