@@ -14,10 +14,10 @@ import time
 import numpy as np
 import torch
 
+from baselines.configs import resolve as resolve_config
 from baselines.learners.cql import CQL
 from baselines.learners.cql import Config as CQLConfig
 from benchmark import protocol
-from baselines.configs import resolve as resolve_config
 from benchmark.agent import AgentSpec, load_method
 from benchmark.evaluate import make_env
 from benchmark.runner.loop import load_data
@@ -42,7 +42,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--methods", default=FAMILY)
-    ap.add_argument("--profile", default="paper", help="whose method configs (paper defaults or cpu)")
+    ap.add_argument("--profile", default="paper",
+                    help="whose method configs: paper defaults, or a profile's overrides")
     args = ap.parse_args()
     torch.set_num_threads(1)
     p = protocol.get("doordrawer", "cpu")

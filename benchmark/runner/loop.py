@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from benchmark import protocol as protocol_mod
 from baselines.configs import resolve as resolve_config
+from benchmark import protocol as protocol_mod
 from benchmark.agent import AgentSpec, Method, config_hash, config_to_dict, load_method
 from benchmark.evaluate import evaluate_protocol, make_env
 from benchmark.protocol import Protocol

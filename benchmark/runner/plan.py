@@ -60,7 +60,7 @@ def resolve_methods(methods: Iterable[str]) -> list[tuple[str, str]]:
 
 def plan(profile: str, suites: Sequence[str], methods: Sequence[str],
          seeds: Sequence[int] | None = None, tasks: Sequence[str] | None = None) -> list[RunSpec]:
-    """Every run of `methods` on `suites` at `profile`, seed-major (seeds default to the protocol's).
+    """Every run of `methods` on `suites` at `profile`, seed-major (default: the protocol seeds).
 
     Args:
         profile: Profile name.
