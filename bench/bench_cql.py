@@ -4,7 +4,8 @@
     LD_PRELOAD=/usr/lib/x86_64-linux-gnu/libtcmalloc_minimal.so.4 python bench/bench_cql.py
 
 Setting (door/drawer): batch 256, state 39 + 4 one-hot = 43, action 4, 3x256 MLPs, 2 critics,
-16 samples per logsumexp source (baselines.learners.cql.Config defaults).
+16 samples per logsumexp source (baselines.learners.cql.Config defaults); ``--hidden 256,256
+--samples 4`` is the setting the cpu profile trains with (baselines/configs/doordrawer-cpu.toml).
 
 (b) ``ReferenceCQL`` below is CQL as common single-file implementations write it (CORL
 offline/cql.py, rlkit sac/cql.py): two critic nn.Modules called one by one, one forward per source
@@ -313,6 +314,8 @@ def main() -> None:
     p.add_argument("--obs-dim", type=int, default=43)
     p.add_argument("--act-dim", type=int, default=4)
     p.add_argument("--samples", type=int, default=Config().num_samples)
+    p.add_argument("--hidden", default=",".join(map(str, Config().hidden_dims)),
+                   help="hidden sizes, comma-separated (cpu profile: 256,256)")
     p.add_argument("--repeats", type=int, default=3, help="rounds over all variants")
     p.add_argument("--seconds", type=float, default=5.0, help="per variant and round")
     p.add_argument("--variants", default="reference,eager,compiled,eager-bf16,compiled-bf16")
@@ -321,7 +324,8 @@ def main() -> None:
     if args.threads:
         torch.set_num_threads(args.threads)
     dev = args.device
-    cfg = replace(Config(), num_samples=args.samples)
+    cfg = replace(Config(), num_samples=args.samples,
+                  hidden_dims=tuple(int(h) for h in args.hidden.split(",")))
     b, ds, da = args.batch, args.obs_dim, args.act_dim
     batch = make_batch(b, ds, da, dev)
     info = machine(dev)

@@ -15,7 +15,11 @@ HERE = Path(__file__).resolve().parent
 BENCHES = [
     ("load", ["bench_load.py"]),
     ("render", ["bench_render.py"]),
-    ("cql", ["bench_cql.py"]),
+    ("cql", ["bench_cql.py"]),  # paper settings: 3x256, 16 samples per source
+    # The setting the cpu profile trains with (baselines/configs/doordrawer-cpu.toml).
+    ("cql-cpu", ["bench_cql.py", "--samples", "4", "--hidden", "256,256",
+                 "--out", "runs/bench/cql-cpu.json"]),
+    ("data-sharing", ["bench_data_sharing.py", "--profile", "cpu", "--steps", "60"]),
 ]
 
 
