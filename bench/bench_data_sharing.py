@@ -14,11 +14,10 @@ import time
 import numpy as np
 import torch
 
-from baselines.configs import resolve as resolve_config
 from baselines.learners.cql import CQL
 from baselines.learners.cql import Config as CQLConfig
 from benchmark import protocol
-from benchmark.agent import AgentSpec, load_method
+from benchmark.agent import AgentSpec, load_method, run_config
 from benchmark.evaluate import make_env
 from benchmark.runner.loop import load_data
 
@@ -56,7 +55,7 @@ def main() -> None:
         spec = AgentSpec("doordrawer", p.tasks, None, env.observation_space, env.action_space,
                          cache[m.data.view], None, 0)
         t = time.perf_counter()
-        agent = m(resolve_config(m, "doordrawer", args.profile), spec)
+        agent = m(run_config(m, "doordrawer", args.profile), spec)
         build = time.perf_counter() - t
         rng = np.random.default_rng(0)
         agent.update(agent.sample(rng))

@@ -169,6 +169,18 @@ def load_method(target: str) -> Method:
     return obj
 
 
+def run_config(method: Method, suite: str, profile: str) -> Any:
+    """The config `method` trains with on `suite` at `profile`.
+
+    Paper defaults, then, for the suite's registered baselines only, the override file
+    ``baselines/configs/<suite>-<profile>.toml`` (an outside method always gets its own defaults).
+    The runner, the plan's staleness check and the tables all call this, so they agree.
+    """
+    from baselines.configs import resolve  # like `load_method`: the registry's side of the line
+
+    return resolve(method, suite, profile)
+
+
 def config_from_dict(cls: type, values: Mapping[str, Any]) -> Any:
     """Build config `cls` from `values`, refusing keys it does not have (a typo must fail)."""
     names = {f.name for f in dataclasses.fields(cls)}

@@ -14,10 +14,11 @@ Profiles:
         (Appendix B is not in our copy), so we DECIDE 500k steps, checkpoint every 5k, score the
         final checkpoint only, 10 episodes per task - written here, not hidden in code.
     ``cpu``: state observations and reduced steps, sized so one whole table finishes on a 2-core
-        machine in hours. Sizing (FACTS.md sec. 5): a CQL-family update is ~10-20/s on one thread,
-        so 10k (multimodal) / 20k (door/drawer) steps cost ~10-30 min per run; the multimodal table
-        is 5 methods x 5 tasks x 3 seeds = 75 runs (~6-10 h on 2 workers), the door/drawer table
-        6 methods x 6 seeds = 36 runs (~5-10 h). Seed counts stay at the papers' so CIs compare.
+        machine in hours. Door/drawer: 10k steps, checkpoint every 2k; with the cpu method configs
+        of baselines/configs/doordrawer-cpu.toml a CQL-family update runs ~30/s on one thread
+        (RCE ~13/s), so a run costs ~6-7 min (RCE ~14) and 8 methods x 3 seeds ~1.5 h on 2
+        workers. Multimodal: 10k steps; 5 methods x 5 tasks x 3 seeds = 75 runs. The protocol
+        keeps the papers' seed counts; a sweep may run fewer and the tables say how many.
     ``smoke``: CI plumbing; a few hundred steps, 2 seeds, 2 episodes, the tiny datasets. Its numbers
         mean nothing and are never compared with a paper.
 

@@ -24,9 +24,15 @@ from typing import Any
 import numpy as np
 import torch
 
-from baselines.configs import resolve as resolve_config
 from benchmark import protocol as protocol_mod
-from benchmark.agent import AgentSpec, Method, config_hash, config_to_dict, load_method
+from benchmark.agent import (
+    AgentSpec,
+    Method,
+    config_hash,
+    config_to_dict,
+    load_method,
+    run_config,
+)
 from benchmark.evaluate import evaluate_protocol, make_env
 from benchmark.protocol import Protocol
 from benchmark.results import (
@@ -163,7 +169,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     ckpt_path = spec.result_path(work_root).with_suffix(".pt")
     protocol = protocol_mod.get(spec.suite, spec.profile)
     method = load_method(spec.target)
-    config = resolve_config(method, spec.suite, spec.profile)
+    config = run_config(method, spec.suite, spec.profile)
     data, examples, refs = load_data(method, protocol, spec.task)
     env = make_env(protocol, spec.task)
     tasks = list(protocol.tasks) if protocol.multitask else [spec.task]

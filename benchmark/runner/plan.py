@@ -86,8 +86,7 @@ def plan(profile: str, suites: Sequence[str], methods: Sequence[str],
 
 def is_done(run: RunSpec, results_root: Path) -> bool:
     """A run is done when its result validates and matches the current protocol and config."""
-    from baselines.configs import resolve as resolve_config
-    from benchmark.agent import config_hash, load_method
+    from benchmark.agent import config_hash, load_method, run_config
 
     path = run.result_path(results_root)
     if not path.exists():
@@ -96,7 +95,7 @@ def is_done(run: RunSpec, results_root: Path) -> bool:
         result = load_result(path)
     except ResultError:
         return False
-    current = config_hash(resolve_config(load_method(run.target), run.suite, run.profile))
+    current = config_hash(run_config(load_method(run.target), run.suite, run.profile))
     return (result.protocol_hash, result.config_hash) == (
         protocol_mod.get(run.suite, run.profile).hash, current)
 

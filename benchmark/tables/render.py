@@ -74,14 +74,13 @@ def collect(results_root: Path, profile: str) -> Collection:
 
 def _config_current(r: RunResult) -> bool:
     """False when the result's method is importable and its config defaults changed since."""
-    from baselines.configs import resolve as resolve_config
-    from benchmark.agent import config_hash, load_method
+    from benchmark.agent import config_hash, load_method, run_config
 
     try:
         method = load_method(r.method_target)
     except ValueError:
         return True  # an outside method not importable here: trust its recorded config
-    return config_hash(resolve_config(method, r.suite, r.profile)) == r.config_hash
+    return config_hash(run_config(method, r.suite, r.profile)) == r.config_hash
 
 
 def _registered(method: str) -> bool:
