@@ -14,10 +14,11 @@ Profiles:
         (Appendix B is not in our copy), so we DECIDE 500k steps, checkpoint every 5k, score the
         final checkpoint only, 10 episodes per task - written here, not hidden in code.
     ``cpu``: state observations and reduced steps, sized so one whole table finishes on a 2-core
-        machine in hours. Door/drawer: 10k steps, checkpoint every 2k; with the cpu method configs
+        machine in hours. Door/drawer: 15k steps, checkpoint every 5k; with the cpu method configs
         of baselines/configs/doordrawer-cpu.toml a CQL-family update runs ~30/s on one thread
-        (RCE ~13/s), so a run costs ~6-7 min (RCE ~14) and 8 methods x 3 seeds ~1.5 h on 2
-        workers. Multimodal: 10k steps; 5 methods x 5 tasks x 3 seeds = 75 runs. The protocol
+        (RCE ~13/s), so a run costs ~9 min (RCE ~20) and 8 methods x 3 seeds ~2 h on 2 workers.
+        (10k steps was measured too short: CUDS's Q-values were still recovering from their early
+        conservative dip and 3 of 4 tasks were at 0% at 10k, issue 5 note.) Multimodal: 10k steps; 5 methods x 5 tasks x 3 seeds = 75 runs. The protocol
         keeps the papers' seed counts; a sweep may run fewer and the tables say how many.
     ``smoke``: CI plumbing; a few hundred steps, 2 seeds, 2 episodes, the tiny datasets. Its numbers
         mean nothing and are never compared with a paper.
@@ -182,7 +183,7 @@ _PROFILES: dict[tuple[str, str], dict] = {
         eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING,
     ),
     ("doordrawer", "cpu"): dict(
-        images=False, train_steps=10_000, checkpoint_every=2_000, scored_checkpoints=1,
+        images=False, train_steps=15_000, checkpoint_every=5_000, scored_checkpoints=1,
         eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING + "; steps reduced (cpu)",
     ),
     ("doordrawer", "smoke"): dict(
