@@ -18,8 +18,9 @@ Profiles:
         of baselines/configs/doordrawer-cpu.toml a CQL-family update runs ~30/s on one thread
         (RCE ~13/s), so a run costs ~9 min (RCE ~20) and 8 methods x 3 seeds ~2 h on 2 workers.
         (10k steps was measured too short: CUDS's Q-values were still recovering from their early
-        conservative dip and 3 of 4 tasks were at 0% at 10k, issue 5 note.) Multimodal: 10k steps; 5 methods x 5 tasks x 3 seeds = 75 runs. The protocol
-        keeps the papers' seed counts; a sweep may run fewer and the tables say how many.
+        conservative dip and 3 of 4 tasks were at 0% at 10k, issue 5 note.) Multimodal: 10k
+        steps; 5 methods x 5 tasks x 3 seeds = 75 runs. The protocol keeps the papers' seed
+        counts; a sweep may run fewer and the tables say how many.
     ``smoke``: CI plumbing; a few hundred steps, 2 seeds, 2 episodes, the tiny datasets. Its numbers
         mean nothing and are never compared with a paper.
 

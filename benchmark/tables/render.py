@@ -21,6 +21,7 @@ import numpy as np
 from benchmark import protocol as protocol_mod
 from benchmark import stats
 from benchmark.results import REPO_ROOT, RESULTS_ROOT, RunResult, iter_results, task_score
+from benchmark.tables.findings import FINDINGS, compare
 from benchmark.tables.specs import TABLES, UNAVAILABLE, Column, TableSpec
 
 TABLES_ROOT = REPO_ROOT / "leaderboard" / "tables"
@@ -232,6 +233,37 @@ def aggregates_markdown(coll: Collection) -> str:
     return "\n".join(out)
 
 
+def findings_markdown(coll: Collection, paper: dict) -> str:
+    """The papers' comparisons (`findings.FINDINGS`) checked on this profile's results."""
+    out = [f"## The papers' findings, checked (profile `{coll.profile}`)", "",
+           "Difference of the per-seed average success (a - b, percentage points) with a 95% Welch "
+           "t-interval, rliable P(a > b), and the verdict the interval allows "
+           "(benchmark/tables/findings.py). Paper: the difference of the published averages."
+           + (" Smoke results check the plumbing only: these verdicts mean nothing."
+              if coll.profile == "smoke" else ""), "",
+           "| Finding | a vs b (ours, %) | a - b [95% CI] | P(a > b) | seeds | verdict | paper |",
+           "|---|---|---|---|---|---|---|"]
+    for f in FINDINGS:
+        pa = paper.get(f.paper_table, {}).get(f.a, {}).get("average")
+        pb = paper.get(f.paper_table, {}).get(f.b, {}).get("average")
+        published = "-"
+        if pa is not None and pb is not None:
+            va, vb = (v[0] if isinstance(v, list) else v for v in (pa, pb))
+            published = f"{va:.1f} vs {vb:.1f} ({va - vb:+.1f})"
+        xa, xb = suite_scores(coll, f.suite, f.a), suite_scores(coll, f.suite, f.b)
+        label = f"{f.claim} ({f.source})"
+        if xa is None or xb is None:
+            missing = ", ".join(m for m, x in ((f.a, xa), (f.b, xb)) if x is None)
+            out.append(f"| {label} | no results for {missing} | | | | | {published} |")
+            continue
+        c = compare(xa, xb, f.relation, f.margin)
+        ours = f"{100 * xa.mean():.1f} vs {100 * xb.mean():.1f}"
+        out.append(f"| {label} | {ours} | {c.diff:+.1f} [{c.low:+.1f}, {c.high:+.1f}] | "
+                   f"{_interval(c.p_improvement)} | {c.seeds[0]} / {c.seeds[1]} | {c.verdict} | "
+                   f"{published} |")
+    return "\n".join(out)
+
+
 def _interval(i: stats.Interval) -> str:
     return f"{i.value:.2f} [{i.low:.2f}, {i.high:.2f}]"
 
@@ -293,6 +325,10 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
     (out_dir / "aggregates.md").write_text(agg + "\n")
     written.append(out_dir / "aggregates.md")
     index.append(agg)
+    found = findings_markdown(coll, paper)
+    (out_dir / "findings.md").write_text(found + "\n")
+    written.append(out_dir / "findings.md")
+    index.append(found)
     (out_dir / "index.md").write_text("\n".join(index) + "\n")
     written.append(out_dir / "index.md")
     return written

@@ -1,0 +1,138 @@
+"""The papers' qualitative findings as data, checked against our results with their uncertainty.
+
+A table cell says how one method scored; a finding says how two methods compare ("UDS outperforms
+No Sharing"). Each `Finding` names two methods of one suite and a relation; `compare` turns the
+per-seed average success of both into a difference of means with a Welch 95% t-interval, and
+rliable's probability of improvement over the (seeds x tasks) scores. The verdict is read off the
+interval, never off the point estimate alone:
+
+    greater   (a > b):   holds if low > 0; reversed if high < 0; else inconclusive
+    at_least  (a >= b):  holds if low > 0; contradicted if high < 0; else consistent (a tie)
+    at_most   (a <= b):  holds if high < 0; contradicted if low > 0; else consistent (a tie)
+    close     (a ~ b):   holds if [low, high] lies in [-margin, margin]; contradicted if it lies
+                         wholly outside; else inconclusive
+
+The paper's own averages are shown beside ours (difference of the published means), so a claim
+the published numbers themselves do not bear out is visible too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.stats as sps
+
+from benchmark import stats
+
+RELATIONS = {"greater": ">", "at_least": ">=", "at_most": "<=", "close": "~"}
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One comparison a paper makes.
+
+    Attributes:
+        claim: The claim in a few words.
+        source: Where the paper makes it.
+        suite: Suite whose results test it.
+        a: Method key (registry name) on the left of `relation`.
+        b: Method key on the right.
+        relation: One of `RELATIONS`.
+        paper_table: Section of ``paper_values.toml`` holding both methods' ``average``.
+        margin: For ``close``: the largest difference (percentage points) still called close.
+    """
+
+    claim: str
+    source: str
+    suite: str
+    a: str
+    b: str
+    relation: str
+    paper_table: str
+    margin: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.relation not in RELATIONS:
+            raise ValueError(f"unknown relation {self.relation!r}; expected {sorted(RELATIONS)}")
+
+
+_DS1 = "data-sharing paper, Sec. 5, Table 1 (Meta-World)"
+_DS3 = "data-sharing paper, Sec. 5, Table 3 (Meta-World)"
+
+#: The data-sharing paper's Meta-World findings (the door/drawer issue lists them).
+FINDINGS: tuple[Finding, ...] = (
+    Finding("UDS outperforms No Sharing", _DS1, "doordrawer", "uds", "no-sharing", "greater",
+            "ds_table1"),
+    Finding("CUDS at least matches UDS", _DS1, "doordrawer", "cuds", "uds", "at_least",
+            "ds_table1"),
+    Finding("CUDS comes close to the CDS oracle (within 10 points)", _DS3, "doordrawer", "cuds",
+            "cds", "close", "ds_table3"),
+    Finding("Reward Predictor at or below No Sharing", _DS1, "doordrawer", "reward-predictor",
+            "no-sharing", "at_most", "ds_table1"),
+    Finding("VICE at or below No Sharing", _DS1, "doordrawer", "vice", "no-sharing", "at_most",
+            "ds_table1"),
+    Finding("RCE at or below No Sharing", _DS1, "doordrawer", "rce", "no-sharing", "at_most",
+            "ds_table1"),
+)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Our evidence on one finding.
+
+    Attributes:
+        diff: mean_a - mean_b of the per-seed average success, in percentage points.
+        low: Lower end of its 95% Welch t-interval.
+        high: Upper end.
+        p_improvement: rliable P(a > b) with its bootstrap interval.
+        seeds: (seeds of a, seeds of b).
+        verdict: See the module docstring.
+    """
+
+    diff: float
+    low: float
+    high: float
+    p_improvement: stats.Interval
+    seeds: tuple[int, int]
+    verdict: str
+
+
+def verdict(relation: str, low: float, high: float, margin: float = 10.0) -> str:
+    """The verdict on a claim given the 95% interval [low, high] of a - b (see module docs)."""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return "inconclusive (too few seeds for an interval)"
+    if relation == "greater":
+        return "holds" if low > 0 else "reversed" if high < 0 else "inconclusive"
+    if relation == "at_least":
+        return "holds" if low > 0 else "contradicted" if high < 0 else "consistent (a tie)"
+    if relation == "at_most":
+        return "holds" if high < 0 else "contradicted" if low > 0 else "consistent (a tie)"
+    if relation == "close":
+        if -margin <= low and high <= margin:
+            return "holds"
+        return "contradicted" if high < -margin or low > margin else "inconclusive"
+    raise ValueError(f"unknown relation {relation!r}")
+
+
+def compare(a: np.ndarray, b: np.ndarray, relation: str, margin: float = 10.0) -> Comparison:
+    """Compare two methods from their (seeds, tasks) success fractions.
+
+    Args:
+        a: Scores of method a, one row per seed.
+        b: Scores of method b, same task columns.
+        relation: One of `RELATIONS`.
+        margin: For ``close``, in percentage points.
+    """
+    a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
+    ma, mb = 100 * a.mean(axis=1), 100 * b.mean(axis=1)
+    diff = float(ma.mean() - mb.mean())
+    if len(ma) >= 2 and len(mb) >= 2 and (ma.std() > 0 or mb.std() > 0):
+        ci = sps.ttest_ind(ma, mb, equal_var=False).confidence_interval(0.95)
+        low, high = float(ci.low), float(ci.high)
+    elif len(ma) >= 2 and len(mb) >= 2:  # every seed of both scored the same: no spread at all
+        low = high = diff
+    else:
+        low = high = float("nan")
+    poi = stats.probability_of_improvement(a, b, reps=1000)
+    return Comparison(diff, low, high, poi, (len(a), len(b)), verdict(relation, low, high, margin))
