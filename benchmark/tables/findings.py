@@ -7,8 +7,9 @@ rliable's probability of improvement over the (seeds x tasks) scores. The verdic
 interval, never off the point estimate alone:
 
     greater   (a > b):   holds if low > 0; reversed if high < 0; else inconclusive
-    at_least  (a >= b):  holds if low > 0; contradicted if high < 0; else consistent (a tie)
-    at_most   (a <= b):  holds if high < 0; contradicted if low > 0; else consistent (a tie)
+    at_least  (a >= b):  holds if low > 0; contradicted if high < 0; else consistent
+    at_most   (a <= b):  holds if high < 0; contradicted if low > 0; else consistent
+                         ("consistent": the interval includes 0, so a tie cannot be ruled out)
     close     (a ~ b):   holds if [low, high] lies in [-margin, margin]; contradicted if it lies
                          wholly outside; else inconclusive
 
@@ -104,10 +105,11 @@ def verdict(relation: str, low: float, high: float, margin: float = 10.0) -> str
         return "inconclusive (too few seeds for an interval)"
     if relation == "greater":
         return "holds" if low > 0 else "reversed" if high < 0 else "inconclusive"
+    tie = "consistent (interval includes 0)"
     if relation == "at_least":
-        return "holds" if low > 0 else "contradicted" if high < 0 else "consistent (a tie)"
+        return "holds" if low > 0 else "contradicted" if high < 0 else tie
     if relation == "at_most":
-        return "holds" if high < 0 else "contradicted" if low > 0 else "consistent (a tie)"
+        return "holds" if high < 0 else "contradicted" if low > 0 else tie
     if relation == "close":
         if -margin <= low and high <= margin:
             return "holds"

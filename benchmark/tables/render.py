@@ -278,7 +278,7 @@ def leaderboard_grid(coll: Collection, suite: str) -> tuple[list[str], list[list
     rows = []
     for s, m in sorted(coll.runs):
         if s == suite:
-            rows.append([m, *[cell_text(coll, spec, c, m, {}).removesuffix(" (-)")
+            rows.append([m, *[cell_text(coll, spec, c, m, {}).replace(" (-)", "")
                               for c in cols]])
     return header, rows
 

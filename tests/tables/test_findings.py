@@ -12,9 +12,9 @@ from benchmark.tables.render import paper_values
     ("greater", 1.0, 5.0, "holds"), ("greater", -5.0, -1.0, "reversed"),
     ("greater", -1.0, 5.0, "inconclusive"),
     ("at_least", 0.5, 2.0, "holds"), ("at_least", -3.0, -0.5, "contradicted"),
-    ("at_least", -3.0, 2.0, "consistent (a tie)"),
+    ("at_least", -3.0, 2.0, "consistent (interval includes 0)"),
     ("at_most", -3.0, -0.5, "holds"), ("at_most", 0.5, 2.0, "contradicted"),
-    ("at_most", -3.0, 2.0, "consistent (a tie)"),
+    ("at_most", -3.0, 2.0, "consistent (interval includes 0)"),
     ("close", -9.0, 9.0, "holds"), ("close", 11.0, 30.0, "contradicted"),
     ("close", -30.0, -11.0, "contradicted"), ("close", -5.0, 15.0, "inconclusive"),
 ])
