@@ -16,7 +16,6 @@ def test_config_defaults_are_the_papers():
 
 def test_bc_learns_the_toy_tasks():
     torch.manual_seed(0)
-    torch.set_num_threads(1)
     p = protocol.get("toy", "smoke")
     data, _, _ = load_data(bc.make, p, None)
     env = make_env(p)

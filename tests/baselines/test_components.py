@@ -13,11 +13,6 @@ from benchmark import tasks as T
 
 
 @pytest.fixture(autouse=True)
-def one_thread():
-    torch.set_num_threads(1)
-
-
-@pytest.fixture(autouse=True)
 def three_task_domain(monkeypatch):
     """A (x, y, one-hot of 3) layout, like the toy's with one more task."""
     monkeypatch.setitem(T.TASK_INDICATORS, "toy3", T.TaskIndicator(offset=2, num_tasks=3))

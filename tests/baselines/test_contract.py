@@ -25,15 +25,6 @@ def _spec(method: Method, seed: int = 0):
                      seed=seed), env
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    # a 2-core machine shared by many processes: 2 torch threads are many times slower than 1
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def _config(method: Method):
     """Paper defaults, with a small batch where the method has one (keeps the test fast)."""
     names = {f.name for f in dataclasses.fields(method.config)}

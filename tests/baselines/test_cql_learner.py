@@ -15,14 +15,6 @@ OBS, ACT, B = 7, 3, 32
 SMALL = Config(hidden_dims=(32, 32, 32), num_samples=4)
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def _reference_module():
     path = Path(__file__).resolve().parents[2] / "bench" / "bench_cql.py"
     spec = importlib.util.spec_from_file_location("bench_cql", path)

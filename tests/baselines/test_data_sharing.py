@@ -22,11 +22,6 @@ ORACLE = {"cds", "sharing-all"}
 STEPS = 200
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    torch.set_num_threads(1)
-
-
 def small(config):
     """Shrink networks and batches so hundreds of updates take seconds (behaviour unchanged)."""
     changes = {"batch_size": 32}
