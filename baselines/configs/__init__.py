@@ -41,6 +41,7 @@ def path_for(suite: str, profile: str) -> Path:
 
 @cache
 def _read(path: Path) -> dict[str, Any]:
+    """The parsed and checked file (once per path and process: resolve runs per run/result)."""
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as err:
@@ -48,6 +49,7 @@ def _read(path: Path) -> dict[str, Any]:
     unknown = sorted(set(data) - {"all", "methods"})
     if unknown:
         raise ConfigFileError(f"{path}: unknown table(s) {unknown}; expected [all], [methods.X]")
+    _check(path, data)
     return data
 
 
@@ -111,7 +113,6 @@ def resolve(method: Any, suite: str, profile: str) -> Any:
     if not path.exists() or not is_baseline(method):
         return config
     data = _read(path)
-    _check(path, data)
     shared = {k: v for k, v in data.get("all", {}).items()
               if k in {f.name for f in dataclasses.fields(config)}}
     config = apply(config, shared, f"{path} [all]")
