@@ -83,7 +83,9 @@ class Comparison:
     """Our evidence on one finding.
 
     Attributes:
-        diff: mean_a - mean_b of the per-seed average success, in percentage points.
+        mean_a: Method a's average success over seeds and tasks, in percent.
+        mean_b: Method b's, in percent.
+        diff: mean_a - mean_b (per-seed averages), in percentage points.
         low: Lower end of its 95% Welch t-interval.
         high: Upper end.
         p_improvement: rliable P(a > b) with its bootstrap interval.
@@ -91,6 +93,8 @@ class Comparison:
         verdict: See the module docstring.
     """
 
+    mean_a: float
+    mean_b: float
     diff: float
     low: float
     high: float
@@ -137,4 +141,5 @@ def compare(a: np.ndarray, b: np.ndarray, relation: str, margin: float = 10.0) -
     else:
         low = high = float("nan")
     poi = stats.probability_of_improvement(a, b, reps=1000)
-    return Comparison(diff, low, high, poi, (len(a), len(b)), verdict(relation, low, high, margin))
+    return Comparison(float(ma.mean()), float(mb.mean()), diff, low, high, poi, (len(a), len(b)),
+                      verdict(relation, low, high, margin))

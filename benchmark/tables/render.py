@@ -257,7 +257,7 @@ def findings_markdown(coll: Collection, paper: dict) -> str:
             out.append(f"| {label} | no results for {missing} | | | | | {published} |")
             continue
         c = compare(xa, xb, f.relation, f.margin)
-        ours = f"{100 * xa.mean():.1f} vs {100 * xb.mean():.1f}"
+        ours = f"{c.mean_a:.1f} vs {c.mean_b:.1f}"
         out.append(f"| {label} | {ours} | {c.diff:+.1f} [{c.low:+.1f}, {c.high:+.1f}] | "
                    f"{_interval(c.p_improvement)} | {c.seeds[0]} / {c.seeds[1]} | {c.verdict} | "
                    f"{published} |")
