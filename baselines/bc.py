@@ -21,6 +21,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from baselines import CONFIGS
 from benchmark.agent import AgentSpec, method, sample_transitions
 
 
@@ -98,7 +99,7 @@ class BCAgent:
         self.optimizer.load_state_dict(state["optimizer"])
 
 
-@method(name="bc", config=Config, view="unlabeled")
+@method(name="bc", config=Config, view="unlabeled", configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> BCAgent:
     """Build a BC agent."""
     return BCAgent(config, spec)

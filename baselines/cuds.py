@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from baselines import CONFIGS
 from baselines.components.rewards import ZeroShared
 from baselines.components.sharing import ConservativeWeight
 from baselines.learners.cql import Config as CQLConfig
@@ -40,7 +41,7 @@ class Config:
     """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, ...; baselines/learners/cql.py)."""
 
 
-@method(name="cuds", config=Config, view="labeled")
+@method(name="cuds", config=Config, view="labeled", configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> MultiTaskCQL:
     """Build a CUDS agent."""
     rule = ConservativeWeight(config.percentile, config.tau_momentum, config.shared_fraction)

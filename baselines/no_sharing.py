@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from baselines import CONFIGS
 from baselines.components.rewards import OwnRewards
 from baselines.components.sharing import NoSharing
 from baselines.learners.cql import Config as CQLConfig
@@ -32,7 +33,7 @@ class Config:
     """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, ...; baselines/learners/cql.py)."""
 
 
-@method(name="no-sharing", config=Config, view="labeled")
+@method(name="no-sharing", config=Config, view="labeled", configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> MultiTaskCQL:
     """Build a No Sharing agent."""
     return MultiTaskCQL(spec, OwnRewards(), NoSharing(), config.cql, config.batch_size)

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines import CONFIGS
 from benchmark.agent import AgentSpec, method
 
 
@@ -49,7 +50,7 @@ class RandomAgent:
         self.rng.bit_generator.state = state["rng"]
 
 
-@method(name="random", config=Config, view="unlabeled")
+@method(name="random", config=Config, view="unlabeled", configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> RandomAgent:
     """Build the random agent."""
     return RandomAgent(spec)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from baselines import CONFIGS
 from baselines.learners.rce import Config as RCEConfig
 from baselines.learners.rce import MultiTaskRCE
 from benchmark.agent import AgentSpec, method
@@ -36,7 +37,7 @@ class Config:
     0.1 of App. B.2 on the logits; baselines/learners/rce.py)."""
 
 
-@method(name="rce", config=Config, view="labeled")
+@method(name="rce", config=Config, view="labeled", configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> MultiTaskRCE:
     """Build an offline multi-task RCE agent."""
     return MultiTaskRCE(spec, config.rce, config.batch_size, config.shared_fraction)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from baselines import CONFIGS
 from baselines.components.rewards import ClassifierConfig, LearnedClassifier
 from baselines.components.sharing import ShareAll
 from baselines.learners.cql import Config as CQLConfig
@@ -38,7 +39,7 @@ class Config:
     """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, ...; baselines/learners/cql.py)."""
 
 
-@method(name="reward-predictor", config=Config, view="labeled")
+@method(name="reward-predictor", config=Config, view="labeled", configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> MultiTaskCQL:
     """Build a Reward Predictor agent (trains its classifier here)."""
     source = LearnedClassifier("supervised", relabel_own=False, config=config.classifier)

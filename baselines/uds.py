@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from baselines import CONFIGS
 from baselines.components.rewards import ZeroShared
 from baselines.components.sharing import ShareAll
 from baselines.learners.cql import Config as CQLConfig
@@ -33,7 +34,7 @@ class Config:
     """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, ...; baselines/learners/cql.py)."""
 
 
-@method(name="uds", config=Config, view="labeled")
+@method(name="uds", config=Config, view="labeled", configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> MultiTaskCQL:
     """Build a UDS agent."""
     return MultiTaskCQL(spec, ZeroShared(), ShareAll(config.shared_fraction), config.cql,

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from baselines import CONFIGS
 from baselines.components.rewards import ClassifierConfig, LearnedClassifier
 from baselines.components.sharing import ShareAll
 from baselines.learners.cql import Config as CQLConfig
@@ -40,7 +41,7 @@ class Config:
     """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, ...; baselines/learners/cql.py)."""
 
 
-@method(name="vice", config=Config, view="labeled")
+@method(name="vice", config=Config, view="labeled", configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> MultiTaskCQL:
     """Build a VICE agent (trains its classifier here)."""
     source = LearnedClassifier("success", relabel_own=True, config=config.classifier)

@@ -15,8 +15,14 @@ builds `AgentSpec`, seeds everything, and then drives the agent::
         save agent.state_dict(); evaluate(agent.act, ...)   # benchmark.evaluate, never the agent
 
 An agent never gets an environment, so it cannot evaluate itself, and it never sees labels its
-view does not grant. An outside method plugs in as ``"package.module:make"`` (see
-the README, "Bring your own method"); `load_method` resolves that string.
+view does not grant.
+
+The method registry: `method` registers the decorated factory under its name when its module is
+imported. Installed packages make their methods known without being imported through the
+``rewardless.methods`` entry-point group (``name = "package.module:make"``); the reference
+baselines are one such package. `load_method` resolves a registered name, or a
+``"package.module:make"`` string for a method that is not installed (README, "Bring your own
+method"). A name belongs to one factory: a second factory under a registered name is refused.
 """
 
 from __future__ import annotations
@@ -24,12 +30,16 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import importlib
+import importlib.metadata
 import json
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+
+from benchmark import configs
 
 #: The views a method may ask for, from least to most information.
 #:
@@ -115,47 +125,97 @@ class Method:
     make: Callable[[Any, AgentSpec], Agent]
     config: type
     data: DataRequest
+    configs: str | None = None
 
     def __call__(self, config: Any, spec: AgentSpec) -> Agent:
         """Build the agent."""
         return self.make(config, spec)
 
+    @property
+    def target(self) -> str:
+        """``"module:attribute"`` of the factory (what a result file records)."""
+        return f"{self.make.__module__}:{self.make.__name__}"
+
     def build_config(self, overrides: Mapping[str, Any] | None = None) -> Any:
-        """The config: paper defaults, then `overrides`; unknown keys are an error."""
-        return config_from_dict(self.config, dict(overrides or {}))
+        """The config: paper defaults, then `overrides`; unknown keys and wrong types are errors."""
+        return configs.build(self.config, (dict(overrides or {}), f"{self.name} overrides"))
+
+
+#: Method names: lower-case letters, digits, ``-`` and ``_``; they name results folders and table
+#: rows, so nothing else (no path separators, no markup) can be part of one.
+NAME_PATTERN = re.compile(r"^[a-z0-9][a-z0-9_-]{0,63}$")
+
+#: Entry-point group through which installed packages make their methods known.
+ENTRY_POINTS = "rewardless.methods"
+
+_REGISTRY: dict[str, Method] = {}
 
 
 def method(
-    name: str, config: type, view: str = "unlabeled", success_examples: bool = False
+    name: str, config: type, view: str = "unlabeled", success_examples: bool = False,
+    configs: str | None = None,
 ) -> Callable[[Callable[[Any, AgentSpec], Agent]], Method]:
-    """Decorator that turns a factory ``make(config, spec) -> Agent`` into a `Method`.
+    """Decorator that turns a factory ``make(config, spec) -> Agent`` into a registered `Method`.
 
     Args:
-        name: Method name (results directory, tables).
+        name: Method name (results folder, tables), matching `NAME_PATTERN`.
         config: A frozen dataclass whose defaults are the paper's.
         view: The dataset view the method needs, one of `VIEWS`.
         success_examples: Whether the method needs success examples.
+        configs: Package holding the method's per-suite/profile override files
+            ``<suite>-<profile>.toml`` (`benchmark.configs`); None: always its defaults.
+
+    Raises:
+        ValueError: The name is malformed or belongs to another registered factory.
     """
+    if not NAME_PATTERN.match(name):
+        raise ValueError(f"method name {name!r} must match {NAME_PATTERN.pattern}")
     if not (dataclasses.is_dataclass(config) and config.__dataclass_params__.frozen):
         raise TypeError(f"{name}: config must be a frozen dataclass, got {config!r}")
     request = DataRequest(view=view, success_examples=success_examples)
 
     def wrap(make: Callable[[Any, AgentSpec], Agent]) -> Method:
-        return Method(name=name, make=make, config=config, data=request)
+        m = Method(name=name, make=make, config=config, data=request, configs=configs)
+        owner = methods().get(name)
+        if owner is not None and owner != m.target:
+            raise ValueError(f"method name {name!r} belongs to the installed method {owner}; "
+                             f"{m.target} must choose another name")
+        known = _REGISTRY.get(name)
+        if known is not None and known.target != m.target:
+            raise ValueError(f"method name {name!r} is already registered by {known.target}")
+        _REGISTRY[name] = m
+        return m
 
     return wrap
 
 
+def methods() -> dict[str, str]:
+    """Every installed method (entry points of `ENTRY_POINTS`): name -> ``"module:attribute"``.
+
+    Nothing is imported. Two packages registering one name is an error naming both.
+    """
+    found: dict[str, str] = {}
+    for ep in importlib.metadata.entry_points(group=ENTRY_POINTS):
+        if ep.name in found and found[ep.name] != ep.value:
+            raise ValueError(f"method name {ep.name!r} is registered twice: {found[ep.name]} "
+                             f"and {ep.value}")
+        found[ep.name] = ep.value
+    return dict(sorted(found.items()))
+
+
 def load_method(target: str) -> Method:
-    """Resolve ``"module:attribute"`` (or a registered method name) to a `Method`.
+    """Resolve a registered method name or a ``"module:attribute"`` string to a `Method`.
 
     Raises:
-        ValueError: The target is malformed or does not name a `Method`.
+        ValueError: Unknown name, malformed target, or a target that is not a `Method`.
     """
     if ":" not in target:
-        from baselines.registry import resolve
-
-        target = resolve(target)
+        if target in _REGISTRY:
+            return _REGISTRY[target]
+        installed = methods()
+        if target not in installed:
+            raise ValueError(f"no method {target!r}; registered: {sorted(installed)}")
+        target = installed[target]
     module_name, _, attr = target.partition(":")
     try:
         obj = getattr(importlib.import_module(module_name), attr)
@@ -172,33 +232,51 @@ def load_method(target: str) -> Method:
 def run_config(method: Method, suite: str, profile: str) -> Any:
     """The config `method` trains with on `suite` at `profile`.
 
-    Paper defaults, then, for the suite's registered baselines only, the override file
-    ``baselines/configs/<suite>-<profile>.toml`` (an outside method always gets its own defaults).
-    The runner, the plan's staleness check and the tables all call this, so they agree.
+    Paper defaults, then the method's own override file for the suite and profile, if it declares
+    a ``configs`` package and the file exists (`benchmark.configs`). The runner, the plan's
+    staleness check and the tables all call this, so they agree.
     """
-    from baselines.configs import resolve  # like `load_method`: the registry's side of the line
-
-    return resolve(method, suite, profile)
+    return configs.resolve(method, suite, profile)
 
 
 def config_from_dict(cls: type, values: Mapping[str, Any]) -> Any:
-    """Build config `cls` from `values`, refusing keys it does not have (a typo must fail)."""
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - names)
-    if unknown:
-        raise ValueError(
-            f"{cls.__qualname__} has no field(s) {unknown}; fields are {sorted(names)}")
-    return cls(**values)
+    """Build config `cls` from `values`; unknown keys and wrong types are errors (a typo fails)."""
+    return configs.build(cls, (dict(values), cls.__qualname__))
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:
     """A JSON-ready dict of a config dataclass (tuples become lists)."""
-    return json.loads(json.dumps(dataclasses.asdict(config), default=list))
+    return configs.to_dict(config)
 
 
 def config_hash(config: Any) -> str:
-    """sha256 (first 16 hex digits) of the canonical JSON of a config."""
-    blob = json.dumps(config_to_dict(config), sort_keys=True, separators=(",", ":"))
+    """sha256 (first 16 hex digits) of the canonical JSON of a config (see `canonical_config`)."""
+    return hash_config_dict(config_to_dict(config))
+
+
+#: Config fields added after results existed, with the value that reproduces what the code did
+#: before them. The canonical form drops such a field where it holds that value, so adding it does
+#: not make every earlier result stale, while any other value (or a changed default) changes the
+#: hash as it must.
+IMPLIED_FIELDS: dict[str, Any] = {}
+
+
+def canonical_config(config: dict[str, Any]) -> dict[str, Any]:
+    """A config dict without the `IMPLIED_FIELDS` that hold their implied value, at any depth."""
+    out = {}
+    for key, value in config.items():
+        if key in IMPLIED_FIELDS and value == IMPLIED_FIELDS[key]:
+            continue
+        out[key] = canonical_config(value) if isinstance(value, dict) else value
+    return out
+
+
+def hash_config_dict(config: dict[str, Any]) -> str:
+    """sha256 (first 16 hex digits) of a config dict's canonical JSON.
+
+    Also applied to a result's recorded config, so a result can be checked against its hash.
+    """
+    blob = json.dumps(canonical_config(config), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 

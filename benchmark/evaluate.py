@@ -8,7 +8,6 @@ the policy sees only the observation and the task name - never ``info`` (which c
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -17,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from benchmark import envs
 from benchmark.protocol import ANY_STEP, Protocol
 
 #: A policy as evaluation sees it: (observation, task) -> action.
@@ -45,7 +45,7 @@ class EpisodeOutcome:
 
 def make_env(protocol: Protocol, task: str | None = None) -> gym.Env:
     """The protocol's evaluation env (one per run: MuJoCo model compilation is slow)."""
-    importlib.import_module(protocol.env_module)
+    envs.get(protocol.domain)  # the domain is registered, and with it its gymnasium id
     return gym.make(protocol.env_id, task=task or protocol.tasks[0], images=protocol.images)
 
 

@@ -6,21 +6,14 @@ each scored checkpoint gets, the fixed evaluation reset seeds, the success metri
 seeds and the aggregate. `get(suite, profile)` is the only way the runner, `evaluate()` and the
 tables learn it, so a protocol cannot drift between them.
 
-Profiles:
-    ``paper``: the papers' settings. Example-based paper (multimodal, Sec. 5 / Table 1 caption):
-        500k gradient steps, a checkpoint every 5k, score = success over the final 5 checkpoints
-        x 3 seeds x 10 episodes. Data-sharing paper (door/drawer, Table 1 caption): 6 seeds, mean
-        +- 95% CI; its training length, checkpointing and episode count are not in the paper text
-        (Appendix B is not in our copy), so we DECIDE 500k steps, checkpoint every 5k, score the
-        final checkpoint only, 10 episodes per task - written here, not hidden in code.
+A suite is declared where its domain is (``benchmark/envs/<domain>/__init__.py``, a `Suite` with
+one `Settings` per profile, each number there with its source); this module holds the rules every
+suite shares. Profiles:
+    ``paper``: the papers' settings (where a paper is silent, the decision is written beside the
+        number, never hidden in code).
     ``cpu``: state observations and reduced steps, sized so one whole table finishes on a 2-core
-        machine in hours. Door/drawer: 15k steps, checkpoint every 5k; with the cpu method configs
-        of baselines/configs/doordrawer-cpu.toml a CQL-family update runs ~30/s on one thread
-        (RCE ~13/s), so a run costs ~9 min (RCE ~20) and 8 methods x 3 seeds ~2 h on 2 workers.
-        (10k steps was measured too short: CUDS's Q-values were still recovering from their early
-        conservative dip and 3 of 4 tasks were at 0% at 10k, issue 5 note.) Multimodal: 10k
-        steps; 5 methods x 5 tasks x 3 seeds = 75 runs. The protocol keeps the papers' seed
-        counts; a sweep may run fewer and the tables say how many.
+        machine in hours. The protocol keeps the papers' seed counts; a sweep may run fewer and the
+        tables say how many.
     ``smoke``: CI plumbing; a few hundred steps, 2 seeds, 2 episodes, the tiny datasets. Its numbers
         mean nothing and are never compared with a paper.
 
@@ -54,7 +47,7 @@ class Protocol:
     Attributes:
         suite: Suite name (``"multimodal"``, ``"doordrawer"``).
         profile: One of `PROFILES`.
-        domain: Environment domain (key of ``benchmark.envs.ENV_IDS``).
+        domain: Environment domain (a registered `benchmark.envs.Domain`).
         env_id: Gymnasium id evaluated on.
         tasks: Task names, in table order.
         multitask: True when one run trains ONE task-conditioned agent that is evaluated on every
@@ -70,8 +63,6 @@ class Protocol:
         success_metric: How an episode's success is decided (`ANY_STEP`).
         aggregate: How seed scores are summarised in tables.
         source: Where each number comes from.
-        data_loader: ``module:function`` with the signature of ``benchmark.data.load``.
-        env_module: Module imported before ``gym.make`` so that `env_id` is registered.
     """
 
     suite: str
@@ -91,8 +82,6 @@ class Protocol:
     success_metric: str = ANY_STEP
     aggregate: str = "mean over seeds +- 95% t-interval; IQM + stratified bootstrap (rliable)"
     source: str = ""
-    data_loader: str = "benchmark.data:load"
-    env_module: str = "benchmark.envs"
 
     def __post_init__(self) -> None:
         if self.profile not in PROFILES:
@@ -135,70 +124,80 @@ class Protocol:
 
     @property
     def hash(self) -> str:
-        """sha256 (first 16 hex digits) of the canonical JSON of `to_dict()`."""
-        blob = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+        """sha256 (first 16 hex digits) of the canonical `to_dict()` (see `protocol_hash`)."""
+        return protocol_hash(self.to_dict())
 
 
-MULTIMODAL_TASKS = ("dial-turn", "door-open", "drawer-open", "lever-pull", "plate-slide")
-DOORDRAWER_TASKS = ("door-open", "door-close", "drawer-open", "drawer-close")
+#: Fields of the first protocols that no longer vary: every suite loaded its data with
+#: ``benchmark.data:load`` and registered its env by importing ``benchmark.envs`` (the toy suite
+#: had its own loader, since replaced by a real dataset). Their values stay in the hashed form, so
+#: the hash of a protocol is the same whether its dict was written before or after they went.
+_FIXED_FIELDS = {"data_loader": "benchmark.data:load", "env_module": "benchmark.envs"}
 
-_EXAMPLE_BASED = "example-based paper, Sec. 5 and Table 1 caption"
-_DATA_SHARING = "data-sharing paper, Table 1 caption (6 seeds, 95% CI); the rest decided (module)"
 
-_SUITES: dict[str, dict] = {
-    "multimodal": dict(
-        domain="multimodal", env_id="Rewardless/MultimodalMetaWorld-v1", tasks=MULTIMODAL_TASKS,
-        multitask=False, dataset_id="multimodal/replay-v1",
-        success_examples_id="multimodal/success-examples-v1",
-    ),
-    "doordrawer": dict(
-        domain="doordrawer", env_id="Rewardless/DoorDrawer-v1", tasks=DOORDRAWER_TASKS,
-        multitask=True, dataset_id="doordrawer/multitask-v1", success_examples_id=None,
-    ),
-    # A two-task point-mass suite that exercises the whole pipeline in milliseconds (tests, and an
-    # outside method's first check). Never in a table.
-    "toy": dict(
-        domain="toy", env_id="Rewardless/ToyReach-v0", tasks=("left", "right"), multitask=True,
-        dataset_id="toy/reach-v0", success_examples_id=None,
-        data_loader="benchmark.runner.toy:load", env_module="benchmark.runner.toy",
-    ),
-}
+def protocol_hash(protocol: dict) -> str:
+    """sha256 (first 16 hex digits) of a protocol dict's canonical JSON.
 
-_PROFILES: dict[tuple[str, str], dict] = {
-    ("multimodal", "paper"): dict(
-        images=True, train_steps=500_000, checkpoint_every=5_000, scored_checkpoints=5,
-        eval_episodes=10, seeds=(0, 1, 2), source=_EXAMPLE_BASED,
-    ),
-    ("multimodal", "cpu"): dict(
-        images=False, train_steps=10_000, checkpoint_every=1_000, scored_checkpoints=3,
-        eval_episodes=10, seeds=(0, 1, 2), source=_EXAMPLE_BASED + "; steps reduced (cpu profile)",
-    ),
-    ("multimodal", "smoke"): dict(
-        images=False, train_steps=200, checkpoint_every=100, scored_checkpoints=1,
-        eval_episodes=2, seeds=(0, 1), dataset_id="multimodal/replay-tiny-v1",
-        success_examples_id="multimodal/success-examples-tiny-v1", source="smoke (plumbing only)",
-    ),
-    ("doordrawer", "paper"): dict(
-        images=False, train_steps=500_000, checkpoint_every=5_000, scored_checkpoints=1,
-        eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING,
-    ),
-    ("doordrawer", "cpu"): dict(
-        images=False, train_steps=15_000, checkpoint_every=5_000, scored_checkpoints=1,
-        eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING + "; steps reduced (cpu)",
-    ),
-    ("doordrawer", "smoke"): dict(
-        images=False, train_steps=200, checkpoint_every=100, scored_checkpoints=1,
-        eval_episodes=2, seeds=(0, 1), dataset_id="doordrawer/multitask-tiny-v1",
-        source="smoke (plumbing only)",
-    ),
-    ("toy", "smoke"): dict(
-        images=False, train_steps=40, checkpoint_every=10, scored_checkpoints=2,
-        eval_episodes=3, seeds=(0, 1), source="toy suite (plumbing only)",
-    ),
-}
+    Used for a live `Protocol` and for the protocol a result file recorded, so a result can be
+    checked against the protocol it claims (`benchmark.results.check`).
+    """
+    canonical = {**_FIXED_FIELDS, **protocol}
+    blob = json.dumps(canonical, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
-SUITES = tuple(_SUITES)
+
+@dataclass(frozen=True)
+class Settings:
+    """The per-profile part of a suite's protocol (see `Protocol` for each field).
+
+    ``dataset_id`` / ``success_examples_id`` replace the suite's own for this profile only (the
+    smoke profile reads the tiny datasets).
+    """
+
+    images: bool
+    train_steps: int
+    checkpoint_every: int
+    scored_checkpoints: int
+    eval_episodes: int
+    seeds: tuple[int, ...]
+    source: str
+    dataset_id: str | None = None
+    success_examples_id: str | None = None
+
+
+@dataclass(frozen=True)
+class Suite:
+    """An evaluation suite over a domain, declared in the domain's folder.
+
+    Attributes:
+        name: Suite name (``--suite``, results folder, table columns).
+        domain: Name of the `benchmark.envs.Domain` it is evaluated in.
+        multitask: One task-conditioned agent per seed (True) or one agent per task (False).
+        dataset_id: Transitions dataset of the paper and cpu profiles.
+        success_examples_id: Dataset of success examples (None: taken from the transitions).
+        profiles: Profile name -> `Settings`.
+        in_tables: Whether paper tables and ``reproduce`` run it (the toy suite: no).
+    """
+
+    name: str
+    domain: str
+    multitask: bool
+    dataset_id: str
+    success_examples_id: str | None
+    profiles: dict[str, Settings]
+    in_tables: bool = True
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.profiles) - set(PROFILES))
+        if unknown:
+            raise ValueError(f"suite {self.name!r}: unknown profile(s) {unknown}; {PROFILES}")
+
+
+def suites() -> dict[str, Suite]:
+    """Every registered suite, by name (from the registered domains)."""
+    from benchmark import envs
+
+    return {s.name: s for d in envs.domains() for s in d.suites}
 
 
 def get(suite: str, profile: str) -> Protocol:
@@ -207,10 +206,23 @@ def get(suite: str, profile: str) -> Protocol:
     Raises:
         KeyError: Unknown suite or profile, with the known ones in the message.
     """
-    if (suite, profile) not in _PROFILES:
+    from benchmark import envs
+
+    known = suites()
+    if suite not in known or profile not in known[suite].profiles:
         raise KeyError(
             f"no protocol for suite={suite!r} profile={profile!r}; "
-            f"suites {SUITES}, profiles {PROFILES}"
+            f"suites {tuple(sorted(known))}, profiles {PROFILES}"
         )
-    fields = {**_SUITES[suite], **_PROFILES[(suite, profile)]}
-    return Protocol(suite=suite, profile=profile, **fields)
+    s = known[suite]
+    domain = envs.get(s.domain)
+    settings = dataclasses.asdict(s.profiles[profile])
+    return Protocol(
+        suite=suite, profile=profile, domain=domain.name, env_id=domain.env_id,
+        tasks=domain.tasks, multitask=s.multitask,
+        dataset_id=settings.pop("dataset_id") or s.dataset_id,
+        success_examples_id=settings.pop("success_examples_id") or s.success_examples_id,
+        **settings,
+    )
+
+

@@ -13,6 +13,8 @@ Layout: ``leaderboard/results/<profile>/<suite>/<method>/seed<k>.json`` for mult
 from __future__ import annotations
 
 import json
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
@@ -20,6 +22,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 
 from benchmark import protocol as protocol_mod
+from benchmark.configs import to_dict as config_to_dict
 from benchmark.files import write_atomic
 
 SCHEMA_VERSION = 1
@@ -207,3 +210,112 @@ def task_score(result: RunResult, task: str) -> float:
 def learning_curve(result: RunResult, task: str) -> tuple[np.ndarray, np.ndarray]:
     """(steps, success rate per checkpoint) of `task`."""
     return (np.array([c.step for c in result.checkpoints]), successes(result, task).mean(axis=1))
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Why a result file is not a valid, current result.
+
+    Attributes:
+        code: ``unreadable`` | ``schema`` | ``name`` | ``path`` | ``protocol`` | ``config`` |
+            ``dataset`` (the file is wrong), or ``stale`` (valid, but made under another protocol
+            or config than the current one: rerun it).
+        message: What is wrong, for a person.
+    """
+
+    code: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.code}: {self.message}"
+
+
+def check(result: RunResult, path: Path | None = None) -> list[Problem]:
+    """Every reason `result` (read from `path`) is not a valid, current result; [] when it is.
+
+    The one answer to "is this result valid and current?": the plan's "done?", the tables and
+    submissions all ask it. Checked: the method name's alphabet and owner (a registered name
+    belongs to its registered factory), the path against the content (profile, suite, method,
+    task, seed), the suite, profile, seed and task against the current protocol, the recorded
+    protocol and config against their recorded hashes, the datasets against the protocol's
+    dataset ids, and finally whether the protocol and the method's config are still the current
+    ones (``stale``).
+    """
+    from benchmark.agent import NAME_PATTERN, hash_config_dict, load_method, methods, run_config
+
+    problems: list[Problem] = []
+    r = result
+    if not NAME_PATTERN.match(r.method):
+        problems.append(Problem("name", f"method name {r.method!r} is not of the form "
+                                        f"{NAME_PATTERN.pattern}"))
+        return problems  # nothing else can be trusted to name a path or a table row
+    owner = methods().get(r.method)
+    if owner is not None and owner != r.method_target:
+        problems.append(Problem("name", f"{r.method!r} is the installed method {owner}, but this "
+                                        f"result was made by {r.method_target}"))
+    if path is not None:
+        want = result_path(Path(), r.profile, r.suite, r.method, r.task, r.seed).parts
+        got = Path(path).parts[-len(want):]
+        if got != want:
+            problems.append(Problem("path", f"content says {'/'.join(want)}, the file is at "
+                                            f"{'/'.join(got)}"))
+    if protocol_mod.protocol_hash(r.protocol) != r.protocol_hash:
+        problems.append(Problem("protocol", "the recorded protocol does not hash to the "
+                                            "recorded protocol_hash"))
+    if hash_config_dict(r.config) != r.config_hash:
+        problems.append(Problem("config", "the recorded config does not hash to the recorded "
+                                          "config_hash"))
+    try:
+        current = protocol_mod.get(r.suite, r.profile)
+    except KeyError as err:
+        problems.append(Problem("protocol", str(err.args[0])))
+        return problems
+    p = r.protocol
+    if (p.get("suite"), p.get("profile")) != (r.suite, r.profile):
+        problems.append(Problem("protocol", f"recorded protocol is {p.get('suite')}/"
+                                            f"{p.get('profile')}, result says {r.suite}/"
+                                            f"{r.profile}"))
+    if r.seed not in current.seeds:
+        problems.append(Problem("protocol", f"seed {r.seed} is not a seed of the protocol "
+                                            f"{current.seeds}"))
+    if current.multitask and r.task is not None:
+        problems.append(Problem("protocol", f"{r.suite} trains one agent for every task, but "
+                                            f"the result names task {r.task!r}"))
+    if not current.multitask and r.task not in current.tasks:
+        problems.append(Problem("protocol", f"task {r.task!r} is not a task of {r.suite} "
+                                            f"{current.tasks}"))
+    allowed = {p.get("dataset_id"), p.get("success_examples_id") or p.get("dataset_id")}
+    for d in r.datasets:
+        if d.id not in allowed:
+            problems.append(Problem("dataset", f"dataset {d.id!r} is not one of the protocol's "
+                                               f"{sorted(x for x in allowed if x)}"))
+        if not _SHA256.match(d.sha256):
+            problems.append(Problem("dataset", f"dataset {d.id!r}: content id {d.sha256!r} is "
+                                               "not a sha256"))
+    if problems:
+        return problems
+    if r.protocol_hash != current.hash:
+        problems.append(Problem("stale", f"made under protocol {r.protocol_hash}, the current "
+                                         f"one is {current.hash}"))
+    try:
+        method = load_method(r.method if owner is not None else r.method_target)
+    except ValueError:
+        method = None  # an outside method not importable here: its recorded config stands
+    if method is not None:
+        now = hash_config_dict(config_to_dict(run_config(method, r.suite, r.profile)))
+        if now != r.config_hash:
+            problems.append(Problem("stale", f"made with config {r.config_hash}, the method's "
+                                             f"current config is {now}"))
+    return problems
+
+
+def check_file(path: Path) -> tuple[RunResult | None, list[Problem]]:
+    """Read `path` and `check` it: (the result or None when unreadable, its problems)."""
+    try:
+        result = load_result(path)
+    except ResultError as err:
+        return None, [Problem("unreadable" if "cannot read" in str(err) else "schema", str(err))]
+    return result, check(result, path)
+
+
+_SHA256 = re.compile(r"^[0-9a-f]{64}$")

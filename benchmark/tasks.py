@@ -3,58 +3,33 @@
 Multi-task methods that share data relabel a transition collected for task j as one of task i
 (data-sharing paper, Sec. 3: D_{j->i}). For a task-conditioned agent that means replacing the task
 indicator in the observation AND the next observation. The layout of that indicator belongs to the
-environment, so it lives here and baselines call `condition_on_task` instead of slicing
-observations themselves.
+environment, so baselines call `condition_on_task` instead of slicing observations themselves.
 
-Domains with a task indicator (a one-hot block ``obs[..., offset : offset + num_tasks]``):
-
-- ``doordrawer``: 39-d Meta-World state, then the one-hot task id (4) at the end
-  (`benchmark.envs.doordrawer`, obs is 43-d).
-- ``toy``: ``(x, y)`` then the one-hot task id (2) (`benchmark.runner.toy`, the plumbing suite).
-
-``multimodal`` observations carry no task indicator (one task per run), so it is not listed.
+Each domain declares its indicator in its `benchmark.envs.Domain` record (``task_indicator``, a
+one-hot block ``obs[..., offset : offset + num_tasks]``, or None when its observations carry no
+task id, as in ``multimodal``); this module reads it from there.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from benchmark import protocol
+from benchmark import envs, protocol
+from benchmark.envs import TaskIndicator
 
-
-@dataclass(frozen=True)
-class TaskIndicator:
-    """A one-hot task id occupying ``obs[..., offset : offset + num_tasks]``."""
-
-    offset: int
-    num_tasks: int
-
-    @property
-    def slice(self) -> slice:
-        """The indicator's slice of the last observation axis."""
-        return slice(self.offset, self.offset + self.num_tasks)
-
-
-TASK_INDICATORS: dict[str, TaskIndicator] = {
-    "doordrawer": TaskIndicator(offset=39, num_tasks=4),
-    "toy": TaskIndicator(offset=2, num_tasks=2),
-}
+__all__ = ["TaskIndicator", "condition_on_task", "domain_of", "task_indicator", "task_of"]
 
 
 def domain_of(suite: str) -> str:
-    """The environment domain of a suite (``AgentSpec.suite`` -> key of `TASK_INDICATORS`).
+    """The environment domain of a suite (``AgentSpec.suite`` -> a registered domain's name).
 
     Raises:
-        KeyError: No protocol knows the suite.
+        KeyError: No registered domain has the suite.
     """
-    for profile in protocol.PROFILES:
-        try:
-            return protocol.get(suite, profile).domain
-        except KeyError:
-            continue
-    raise KeyError(f"unknown suite {suite!r}; suites {protocol.SUITES}")
+    known = protocol.suites()
+    if suite not in known:
+        raise KeyError(f"unknown suite {suite!r}; suites {sorted(known)}")
+    return known[suite].domain
 
 
 def task_indicator(domain: str) -> TaskIndicator:
@@ -63,18 +38,19 @@ def task_indicator(domain: str) -> TaskIndicator:
     Raises:
         KeyError: The domain's observations carry no task indicator.
     """
-    try:
-        return TASK_INDICATORS[domain]
-    except KeyError:
+    indicator = envs.get(domain).task_indicator
+    if indicator is None:
+        with_one = [d.name for d in envs.domains() if d.task_indicator is not None]
         raise KeyError(f"domain {domain!r} has no task indicator in its observations; "
-                       f"domains with one: {sorted(TASK_INDICATORS)}") from None
+                       f"domains with one: {with_one}")
+    return indicator
 
 
 def condition_on_task(domain: str, obs: np.ndarray, task_id: int | np.ndarray) -> np.ndarray:
     """A copy of `obs` whose task indicator says `task_id`.
 
     Args:
-        domain: Environment domain (key of `TASK_INDICATORS`).
+        domain: A registered domain with a task indicator.
         obs: Observations (..., d).
         task_id: One task index, or one per observation (broadcastable to ``obs.shape[:-1]``).
 

@@ -25,7 +25,7 @@ def test_data_sharing_paper_protocol():
     assert p.scored_steps == (p.train_steps,)  # final checkpoint, never the best
 
 
-@pytest.mark.parametrize("suite", protocol.SUITES)
+@pytest.mark.parametrize("suite", sorted(protocol.suites()))
 @pytest.mark.parametrize("profile", protocol.PROFILES)
 def test_every_protocol_is_consistent(suite, profile):
     try:

@@ -101,7 +101,7 @@ _ROLLERS: dict[tuple[str, bool], object] = {}
 
 
 def _roller(domain: str, images: bool):
-    from benchmark.policies import make_roller
+    from benchmark.envs import make_roller
 
     key = (domain, images)
     if key not in _ROLLERS:

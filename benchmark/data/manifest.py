@@ -11,6 +11,7 @@ counts must match exactly, rates and means within `FINGERPRINT_TOLERANCE`.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import Any
@@ -78,6 +79,16 @@ class Manifest(_Strict):
     def total_bytes(self) -> int:
         """Size of all data files."""
         return sum(f.bytes for f in self.files)
+
+    @property
+    def content_id(self) -> str:
+        """sha256 identifying the data bytes, which results record per dataset read.
+
+        The sha256 of the canonical JSON of the sorted ``[[path, sha256], ...]`` file list: it
+        changes with any data byte and not with the generation time or host (other fields).
+        """
+        listing = sorted([f.path, f.sha256] for f in self.files)
+        return hashlib.sha256(json.dumps(listing).encode()).hexdigest()
 
 
 def read_manifest(path: Path) -> Manifest:

@@ -58,7 +58,7 @@ class DatasetSpec(_Strict):
 
     id: str
     kind: Literal["transitions", "success_examples"] = "transitions"
-    domain: Literal["doordrawer", "multimodal"]
+    domain: str
     images: bool = False
     seed: int = Field(ge=0)
     episodes_per_shard: int = Field(20, gt=0)
@@ -69,9 +69,12 @@ class DatasetSpec(_Strict):
     def _check(self) -> DatasetSpec:
         if not ID_PATTERN.match(self.id):
             raise ValueError(f"id {self.id!r} is not of the form namespace/name-vN")
-        from benchmark.envs import DOMAIN_TASKS
+        from benchmark import envs
 
-        tasks = DOMAIN_TASKS[self.domain]
+        try:
+            tasks = envs.get(self.domain).tasks
+        except KeyError as err:
+            raise ValueError(err.args[0]) from None
         for g in self.groups:
             if g.task not in tasks:
                 raise ValueError(f"group task {g.task!r} is not a {self.domain} task {tasks}")
@@ -85,9 +88,9 @@ class DatasetSpec(_Strict):
     @property
     def tasks(self) -> tuple[str, ...]:
         """All tasks of the domain, in task-id order (also those without a group)."""
-        from benchmark.envs import DOMAIN_TASKS
+        from benchmark import envs
 
-        return DOMAIN_TASKS[self.domain]
+        return envs.get(self.domain).tasks
 
     @property
     def folder(self) -> Path:

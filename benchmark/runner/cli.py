@@ -16,7 +16,10 @@ from benchmark.results import RESULTS_ROOT
 
 app = typer.Typer(help="Run experiments and render tables.", no_args_is_help=True)
 
-PAPER_SUITES = ("multimodal", "doordrawer")
+
+def paper_suites() -> list[str]:
+    """The registered suites that the paper tables and ``reproduce`` run (not the toy suite)."""
+    return [name for name, s in sorted(protocol_mod.suites().items()) if s.in_tables]
 
 Profile = Annotated[str, typer.Option(help=f"One of {protocol_mod.PROFILES}.")]
 Results = Annotated[Path, typer.Option(help="Results root.")]
@@ -34,19 +37,22 @@ def _split(values: list[str] | None) -> list[str] | None:
 
 def table_methods(suite: str) -> list[str]:
     """Registered methods that some paper table needs on `suite`."""
-    from baselines.registry import METHODS
+    from benchmark.agent import methods
     from benchmark.tables.specs import TABLES
 
+    installed = methods()
     wanted = [m for spec in TABLES if any(c.suite == suite for c in spec.columns)
               for m, _ in spec.methods]
-    return [m for m in dict.fromkeys(wanted) if m in METHODS]
+    return [m for m in dict.fromkeys(wanted) if m in installed]
 
 
 @app.command()
 def run(
     profile: Profile = "cpu",
     suite: Annotated[
-        list[str] | None, typer.Option(help="Suite(s); default: the paper suites.")] = None,
+        list[str] | None, typer.Option(help="Suite(s), comma-separated: "
+                                     f"{', '.join(sorted(protocol_mod.suites()))}; "
+                                     "default: the paper suites.")] = None,
     methods: Annotated[list[str] | None, typer.Option(
         help="Registry names or module:factory, comma-separated; default: the tables'.")] = None,
     seeds: Annotated[list[str] | None, typer.Option(
@@ -63,7 +69,7 @@ def run(
     """Plan the runs and execute the missing ones (finished runs are skipped, others resume)."""
     from benchmark.runner import execute, pending, plan
 
-    suites = _split(suite) or list(PAPER_SUITES)
+    suites = _split(suite) or paper_suites()
     seed_list = [int(s) for s in _split(seeds) or []] or None
     runs = []
     for s in suites:
@@ -71,6 +77,11 @@ def run(
         runs += plan(profile, [s], ms, seeds=seed_list, tasks=_split(tasks))
     todo = pending(runs, results)
     typer.echo(f"{len(runs)} runs planned, {len(runs) - len(todo)} done, {len(todo)} to run")
+    problems = fetch_datasets(profile, sorted({r.suite for r in todo}))
+    for problem in problems:
+        typer.echo(f"dataset unavailable: {problem}", err=True)
+    if problems:
+        raise typer.Exit(1)
     execute(todo, workers=workers, results_root=results, ray=ray, ray_address=ray_address,
             threads=threads)
 
@@ -92,17 +103,14 @@ def tables(
 
 def fetch_datasets(profile: str, suites: list[str]) -> list[str]:
     """Make each suite's datasets present (download or regenerate); returns the problems."""
-    import importlib
+    from benchmark.data import get
 
     problems = []
     for suite in suites:
         p = protocol_mod.get(suite, profile)
-        module = importlib.import_module(p.data_loader.partition(":")[0])
-        if not hasattr(module, "get"):
-            continue
         for dataset_id in dict.fromkeys(filter(None, (p.dataset_id, p.success_examples_id))):
             try:
-                module.get(dataset_id, log=typer.echo)
+                get(dataset_id, log=typer.echo)
             except Exception as err:  # a missing suite must not block the others
                 problems.append(f"{dataset_id}: {type(err).__name__}: {err}")
     return problems
@@ -118,9 +126,6 @@ def reproduce(
 ) -> None:
     """Fetch the datasets, run whatever the paper tables still miss at `profile`, render them."""
     failed = None
-    suites = [s for s in PAPER_SUITES if table_methods(s)]
-    for problem in fetch_datasets(profile, suites):
-        typer.echo(f"dataset unavailable: {problem}", err=True)
     try:
         run(profile=profile, suite=None, methods=None, seeds=None, tasks=None, workers=workers,
             threads=None, ray=ray, ray_address=ray_address, results=results)

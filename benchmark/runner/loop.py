@@ -10,13 +10,8 @@ continues from there and produces the same result file as an uninterrupted one (
 from __future__ import annotations
 
 import datetime as dt
-import hashlib
-import importlib
-import json
 import os
-import platform
 import random
-import subprocess
 import time
 from pathlib import Path
 from typing import Any
@@ -25,6 +20,7 @@ import numpy as np
 import torch
 
 from benchmark import protocol as protocol_mod
+from benchmark import provenance
 from benchmark.agent import (
     AgentSpec,
     Method,
@@ -33,6 +29,8 @@ from benchmark.agent import (
     load_method,
     run_config,
 )
+from benchmark.data import dataset_dir, load, views
+from benchmark.data.manifest import MANIFEST_NAME, read_manifest
 from benchmark.evaluate import evaluate_protocol, make_env
 from benchmark.protocol import Protocol
 from benchmark.results import (
@@ -50,35 +48,8 @@ from benchmark.runner.plan import RunSpec
 DEFAULT_WORK_ROOT = Path(os.environ.get("REWARDLESS_RUNS", REPO_ROOT / "runs" / "checkpoints"))
 
 
-def _loader(protocol: Protocol) -> tuple[Any, Any, Any]:
-    """(load, views, module) named by the protocol's ``data_loader``."""
-    module_name, _, fn = protocol.data_loader.partition(":")
-    module = importlib.import_module(module_name)
-    return getattr(module, fn), module.views, module
-
-
-def _dataset_sha256(module: Any, dataset_id: str) -> str:
-    """sha256 identifying the bytes of the dataset that was read.
-
-    The sha256 of the canonical JSON of the cache manifest's ``[[path, sha256], ...]`` file list:
-    it changes with any data byte and not with generation time or host (other manifest fields).
-    """
-    if hasattr(module, "sha256"):
-        return str(module.sha256(dataset_id))
-    candidates = [REPO_ROOT / "datasets" / dataset_id / "manifest.json"]
-    if hasattr(module, "dataset_dir"):
-        candidates.insert(0, Path(module.dataset_dir(dataset_id)) / "manifest.json")
-    for manifest in candidates:
-        if manifest.exists():
-            files = json.loads(manifest.read_text()).get("files", [])
-            listing = sorted([f["path"], f["sha256"]] for f in files)
-            return hashlib.sha256(json.dumps(listing).encode()).hexdigest()
-    return "unknown"
-
-
 def load_data(method: Method, protocol: Protocol, task: str | None) -> tuple[Any, Any, list]:
     """Load what the method's `DataRequest` grants: (transitions, success examples, refs)."""
-    load, views, module = _loader(protocol)
     request = method.data
     if request.view == "unlabeled":
         view, name = views.unlabeled(), "unlabeled"
@@ -89,51 +60,21 @@ def load_data(method: Method, protocol: Protocol, task: str | None) -> tuple[Any
     else:
         view, name = views.oracle(), "oracle"
     data = load(protocol.dataset_id, view=view, images=protocol.images)
-    refs = [DatasetRef(id=protocol.dataset_id, sha256=_dataset_sha256(module, protocol.dataset_id),
-                       view=name)]
+    refs = [DatasetRef(id=protocol.dataset_id, sha256=_content_id(protocol.dataset_id), view=name)]
     examples = None
     if request.success_examples:
         se_id = protocol.success_examples_id or protocol.dataset_id
         tasks = [task] if task is not None else list(protocol.tasks)
         examples = {t: load(se_id, view=views.success_examples(t), images=protocol.images)
                     for t in tasks}
-        refs.append(DatasetRef(id=se_id, sha256=_dataset_sha256(module, se_id),
+        refs.append(DatasetRef(id=se_id, sha256=_content_id(se_id),
                                view=f"success_examples({','.join(tasks)})"))
     return data, examples, refs
 
 
-def _code_version() -> str:
-    try:
-        from benchmark import provenance
-
-        return provenance.code_version()
-    except ImportError:
-        try:
-            out = subprocess.run(["git", "describe", "--always", "--dirty=+dirty"], cwd=REPO_ROOT,
-                                 capture_output=True, text=True, timeout=10, check=True)
-            return out.stdout.strip()
-        except (OSError, subprocess.SubprocessError):
-            return "unknown"
-
-
-def _packages() -> dict[str, str]:
-    try:
-        from benchmark import provenance
-
-        return dict(provenance.package_versions())
-    except ImportError:
-        import importlib.metadata as md
-
-        return {n: md.version(n) for n in ("numpy", "torch", "gymnasium")}
-
-
-def _hardware() -> dict[str, Any]:
-    try:
-        from benchmark import provenance
-
-        return dict(provenance.hardware())
-    except ImportError:
-        return {"cores": os.cpu_count() or 0, "platform": platform.platform()}
+def _content_id(dataset_id: str) -> str:
+    """The content id of the cached dataset that `load` just verified and read."""
+    return read_manifest(dataset_dir(dataset_id) / MANIFEST_NAME).content_id
 
 
 def _save_checkpoint(path: Path, state: dict[str, Any]) -> None:
@@ -226,7 +167,8 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         method_target=spec.target, task=spec.task, seed=spec.seed,
         config=config_to_dict(config), config_hash=config_hash(config),
         protocol=protocol.to_dict(), protocol_hash=protocol.hash, datasets=refs,
-        code_version=_code_version(), packages=_packages(), hardware=_hardware(),
+        code_version=provenance.code_version(), packages=dict(provenance.package_versions()),
+        hardware=dict(provenance.hardware()),
         torch_threads=torch.get_num_threads(), wall_time_s=round(time.perf_counter() - t0, 3),
         started_at=started, finished_at=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         checkpoints=records,

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from benchmark import protocol as protocol_mod
-from benchmark.results import ResultError, load_result, result_path
+from benchmark.agent import load_method
+from benchmark.results import check_file, result_path
 
 
 @dataclass(frozen=True, order=True)
@@ -47,14 +48,11 @@ class RunSpec:
 
 
 def resolve_methods(methods: Iterable[str]) -> list[tuple[str, str]]:
-    """(name, ``module:factory``) for registry names and ``module:factory`` strings alike."""
-    from baselines.registry import resolve
-    from benchmark.agent import load_method
-
+    """(name, ``module:factory``) for registered names and ``module:factory`` strings alike."""
     out = []
     for m in methods:
-        target = m if ":" in m else resolve(m)
-        out.append((load_method(target).name, target))
+        loaded = load_method(m)
+        out.append((loaded.name, loaded.target))
     return out
 
 
@@ -85,19 +83,9 @@ def plan(profile: str, suites: Sequence[str], methods: Sequence[str],
 
 
 def is_done(run: RunSpec, results_root: Path) -> bool:
-    """A run is done when its result validates and matches the current protocol and config."""
-    from benchmark.agent import config_hash, load_method, run_config
-
+    """A run is done when its result file passes `benchmark.results.check` (valid and current)."""
     path = run.result_path(results_root)
-    if not path.exists():
-        return False
-    try:
-        result = load_result(path)
-    except ResultError:
-        return False
-    current = config_hash(run_config(load_method(run.target), run.suite, run.profile))
-    return (result.protocol_hash, result.config_hash) == (
-        protocol_mod.get(run.suite, run.profile).hash, current)
+    return path.exists() and not check_file(path)[1]
 
 
 def pending(runs: Sequence[RunSpec], results_root: Path) -> list[RunSpec]:

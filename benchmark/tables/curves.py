@@ -4,16 +4,12 @@ from __future__ import annotations
 
 from collections import defaultdict
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from benchmark import protocol as protocol_mod
 from benchmark import stats
-from benchmark.results import learning_curve
-
-if TYPE_CHECKING:
-    from benchmark.tables.render import Collection
+from benchmark.tables.scores import Collection
 
 
 def plot_suite(coll: Collection, suite: str, path: Path) -> Path:
@@ -26,14 +22,13 @@ def plot_suite(coll: Collection, suite: str, path: Path) -> Path:
     p = protocol_mod.get(suite, coll.profile)
     fig, axes = plt.subplots(1, len(p.tasks), figsize=(3.2 * len(p.tasks), 2.8), squeeze=False)
     for ax, task in zip(axes[0], p.tasks, strict=True):
-        for (s, method), results in sorted(coll.runs.items()):
+        for s, method in sorted(coll.runs):
             if s != suite:
                 continue
-            curves = defaultdict(list)
-            for r in results:
-                if r.protocol["multitask"] or r.task == task:
-                    steps, rate = learning_curve(r, task)
-                    curves[tuple(steps)].append(rate)
+            curves = defaultdict(list)  # seeds with the same checkpoints are averaged together
+            for points in coll.curves(suite, method, task).values():
+                steps, rate = zip(*points, strict=True)
+                curves[steps].append(rate)
             for steps, rates in curves.items():
                 x, y = np.asarray(steps), np.asarray(rates)
                 mean = y.mean(axis=0)

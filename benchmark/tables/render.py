@@ -12,17 +12,17 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections import defaultdict
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from benchmark import protocol as protocol_mod
 from benchmark import stats
-from benchmark.results import REPO_ROOT, RESULTS_ROOT, RunResult, iter_results, task_score
+from benchmark.agent import methods
+from benchmark.results import REPO_ROOT, RESULTS_ROOT
 from benchmark.tables.findings import FINDINGS, compare
-from benchmark.tables.specs import TABLES, UNAVAILABLE, Column, TableSpec
+from benchmark.tables.scores import Collection, collect
+from benchmark.tables.specs import NOT_YET, TABLES, UNAVAILABLE, Column, TableSpec
 
 TABLES_ROOT = REPO_ROOT / "leaderboard" / "tables"
 PAPER_VALUES = Path(__file__).with_name("paper_values.toml")
@@ -37,64 +37,13 @@ def paper_values() -> dict:
     return tomllib.loads(PAPER_VALUES.read_text())
 
 
-@dataclass
-class Collection:
-    """The results of one profile, grouped by (suite, method); stale ones set aside."""
-
-    profile: str
-    runs: dict[tuple[str, str], list[RunResult]]
-    stale: set[tuple[str, str]]
-
-    def seed_scores(self, suite: str, method: str) -> dict[int, dict[str, float]]:
-        """Seed -> task -> success rate over the scored checkpoints."""
-        out: dict[int, dict[str, float]] = defaultdict(dict)
-        for r in self.runs.get((suite, method), []):
-            tasks = r.protocol["tasks"] if r.protocol["multitask"] else [r.task]
-            for t in tasks:
-                out[r.seed][t] = task_score(r, t)
-        return dict(out)
-
-
-def collect(results_root: Path, profile: str) -> Collection:
-    """Load and validate every result of `profile` (a malformed file raises, naming itself)."""
-    runs: dict[tuple[str, str], list[RunResult]] = defaultdict(list)
-    stale: set[tuple[str, str]] = set()
-    for path, r in iter_results(results_root, profile):
-        if r.profile != profile:
-            raise ValueError(f"{path}: profile {r.profile!r} filed under {profile!r}")
-        try:
-            current = protocol_mod.get(r.suite, r.profile).hash
-        except KeyError:
-            current = None
-        if r.protocol_hash != current or not _config_current(r):
-            stale.add((r.suite, r.method))
-            continue
-        runs[(r.suite, r.method)].append(r)
-    return Collection(profile, dict(runs), stale)
-
-
-def _config_current(r: RunResult) -> bool:
-    """False when the result's method is importable and its config defaults changed since."""
-    from benchmark.agent import config_hash, load_method, run_config
-
-    try:
-        method = load_method(r.method_target)
-    except ValueError:
-        return True  # an outside method not importable here: trust its recorded config
-    return config_hash(run_config(method, r.suite, r.profile)) == r.config_hash
-
-
-def _registered(method: str) -> bool:
-    from baselines.registry import METHODS
-
-    return method in METHODS
-
-
 def column_samples(coll: Collection, col: Column, method: str) -> tuple[np.ndarray, int] | str:
     """Per-seed scores for one cell and the protocol's seed count, or the reason there are none."""
     if col.suite in UNAVAILABLE:
         return UNAVAILABLE[col.suite]
-    if not _registered(method) and (col.suite, method) not in coll.runs:
+    if col.suite not in protocol_mod.suites():
+        return NOT_YET
+    if method not in methods() and (col.suite, method) not in coll.runs:
         return NOT_IMPLEMENTED
     if (col.suite, method) in coll.stale and (col.suite, method) not in coll.runs:
         return STALE
@@ -201,15 +150,6 @@ def provenance(coll: Collection, pairs: list[tuple[str, str]]) -> str:
     return "\n".join(["Produced by:", *lines]) if lines else ""
 
 
-def suite_scores(coll: Collection, suite: str, method: str) -> np.ndarray | None:
-    """(seeds, tasks) matrix of complete seeds, or None."""
-    p = protocol_mod.get(suite, coll.profile)
-    by_seed = coll.seed_scores(suite, method)
-    rows = [[s[t] for t in p.tasks] for _, s in sorted(by_seed.items())
-            if all(t in s for t in p.tasks)]
-    return np.asarray(rows) if rows else None
-
-
 def aggregates_markdown(coll: Collection) -> str:
     """IQM (stratified bootstrap CI) per method and P(improvement) over a reference, per suite."""
     out = [f"## Aggregate statistics (profile `{coll.profile}`)", "",
@@ -217,7 +157,7 @@ def aggregates_markdown(coll: Collection) -> str:
            "over the (seeds x tasks) score matrix of each method.", ""]
     for suite in sorted({s for s, _ in coll.runs}):
         mats = {m: x for (s, m) in coll.runs if s == suite
-                if (x := suite_scores(coll, suite, m)) is not None}
+                if (x := coll.suite_scores(suite, m)) is not None}
         if not mats:
             continue
         ref = next((r for r in ("no-sharing", "bc", "random") if r in mats), sorted(mats)[0])
@@ -250,7 +190,7 @@ def findings_markdown(coll: Collection, paper: dict) -> str:
         if pa is not None and pb is not None:
             va, vb = (v[0] if isinstance(v, list) else v for v in (pa, pb))
             published = f"{va:.1f} vs {vb:.1f} ({va - vb:+.1f})"
-        xa, xb = suite_scores(coll, f.suite, f.a), suite_scores(coll, f.suite, f.b)
+        xa, xb = coll.suite_scores(f.suite, f.a), coll.suite_scores(f.suite, f.b)
         label = f"{f.claim} ({f.source})"
         if xa is None or xb is None:
             missing = ", ".join(m for m, x in ((f.a, xa), (f.b, xb)) if x is None)

@@ -1,22 +1,23 @@
 """The paper tables to reproduce: which methods, which columns, which suite fills each cell.
 
-Method keys are registry names (``baselines/registry.py``); a key that is not registered renders
-as "method not yet implemented". A column names a suite and a task (None = the mean over the
-suite's tasks, computed per seed); a suite listed in `UNAVAILABLE` renders with its reason.
+Method keys are registered method names (`benchmark.agent.methods`); a key that is not registered
+renders as "method not yet implemented". A column names a suite and a task (None = the mean over
+the suite's tasks, computed per seed); a suite that is not registered renders as "suite not yet
+implemented", or with its reason in `UNAVAILABLE`. Task columns of a registered suite come from its
+domain's record, so they follow the domain.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from benchmark.protocol import DOORDRAWER_TASKS, MULTIMODAL_TASKS
+from benchmark import envs
 
-#: Suites a paper table names that this code cannot (yet) run, and why.
-UNAVAILABLE = {
-    "antmaze-medium": "suite not yet implemented",
-    "antmaze-large": "suite not yet implemented",
-    "pickplace": "dataset not public",
-}
+#: Suites a paper table names that this code cannot run for a reason other than "not yet".
+UNAVAILABLE = {"pickplace": "dataset not public"}
+
+#: Why a column of a suite that is not registered (and not in `UNAVAILABLE`) is empty.
+NOT_YET = "suite not yet implemented"
 
 
 @dataclass(frozen=True)
@@ -61,7 +62,7 @@ class TableSpec:
 
 
 def _dd(with_antmaze: bool) -> tuple[Column, ...]:
-    cols = [Column(t, t.replace("-", " "), "doordrawer", t) for t in DOORDRAWER_TASKS]
+    cols = [Column(t, t.replace("-", " "), "doordrawer", t) for t in envs.get("doordrawer").tasks]
     cols.append(Column("average", "average", "doordrawer", None))
     if with_antmaze:
         cols += [Column("antmaze-medium", "AntMaze medium (3 tasks)", "antmaze-medium", None),
@@ -80,7 +81,7 @@ TABLES: tuple[TableSpec, ...] = (
         # not the data-sharing paper's multi-task adaptation registered as "rce".
         methods=(("ceborl", "CEBORL"), ("rce-examples", "RCE"), ("oril", "ORIL"), ("bc", "BC"),
                  ("d-cql", "d-CQL")),
-        columns=tuple(Column(t, t, "multimodal", t) for t in MULTIMODAL_TASKS)
+        columns=tuple(Column(t, t, "multimodal", t) for t in envs.get("multimodal").tasks)
         + (Column("all", "all", "multimodal", None),),
         methods_as_rows=True,
     ),

@@ -9,13 +9,17 @@ import torch
 from baselines.components import rewards, sharing
 from baselines.learners.multitask import TaskBalancedSampler
 from baselines.learners.rce import future_rows
+from benchmark import envs
 from benchmark import tasks as T
 
 
 @pytest.fixture(autouse=True)
 def three_task_domain(monkeypatch):
-    """A (x, y, one-hot of 3) layout, like the toy's with one more task."""
-    monkeypatch.setitem(T.TASK_INDICATORS, "toy3", T.TaskIndicator(offset=2, num_tasks=3))
+    """A (x, y, one-hot of 3) layout, like the toy's with one more task (a record, no env)."""
+    monkeypatch.setitem(envs._DOMAINS, "toy3", envs.Domain(
+        name="toy3", tasks=("t0", "t1", "t2"), env_id="Test/Toy3-v0", env_entry_point="none:none",
+        episode_steps=5, task_indicator=T.TaskIndicator(offset=2, num_tasks=3), roller="none:none",
+        images=False))
 
 
 def _data(k=3, sizes=(50, 7, 30), seed=0, oracle=False):
@@ -65,7 +69,7 @@ def test_indicator_matches_the_doordrawer_env():
     assert T.domain_of("doordrawer") == "doordrawer" and T.domain_of("toy") == "toy"
     env = gym.make("Rewardless/DoorDrawer-v1")
     try:
-        for i, task in enumerate(benchmark.envs.DOORDRAWER_TASKS):
+        for i, task in enumerate(benchmark.envs.get("doordrawer").tasks):
             obs, _ = env.reset(seed=0, options={"task": task})
             np.testing.assert_array_equal(T.condition_on_task("doordrawer", obs, i), obs)
             assert T.task_of("doordrawer", obs) == i
@@ -74,7 +78,7 @@ def test_indicator_matches_the_doordrawer_env():
 
 
 def test_indicator_matches_the_toy_env():
-    from benchmark.runner.toy import ToyReachEnv
+    from benchmark.envs.toy.env import ToyReachEnv
 
     obs, _ = ToyReachEnv("right").reset(seed=0)
     np.testing.assert_array_equal(T.condition_on_task("toy", obs, 1), obs)

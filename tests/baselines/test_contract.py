@@ -7,13 +7,12 @@ import numpy as np
 import pytest
 import torch
 
-from baselines.registry import METHODS
 from benchmark import protocol
-from benchmark.agent import VIEWS, Agent, AgentSpec, Method, load_method
+from benchmark.agent import VIEWS, Agent, AgentSpec, Method, load_method, methods
 from benchmark.evaluate import evaluate, make_env
 from benchmark.runner.loop import load_data
 
-TARGETS = sorted(METHODS.values()) + ["examples.my_method.method:make"]
+TARGETS = sorted(methods().values()) + ["examples.my_method.method:make"]
 
 
 def _spec(method: Method, seed: int = 0):
@@ -52,7 +51,7 @@ def test_method_declares_config_and_view(method):
 
 
 def test_registry_names_match_method_names():
-    for name, target in METHODS.items():
+    for name, target in methods().items():
         assert load_method(target).name == name
         assert load_method(name) is load_method(target)
 

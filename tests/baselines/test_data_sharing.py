@@ -9,9 +9,8 @@ import pytest
 import torch
 
 from baselines.components.rewards import ClassifierConfig
-from baselines.registry import METHODS
 from benchmark import protocol
-from benchmark.agent import AgentSpec, load_method
+from benchmark.agent import AgentSpec, load_method, methods
 from benchmark.data import get
 from benchmark.evaluate import make_env
 from benchmark.runner.loop import load_data
@@ -53,17 +52,18 @@ def build(name, seed=0):
     torch.manual_seed(seed)
     m = load_method(name)
     obs_space, act_space = _env_spaces()
-    spec = AgentSpec("doordrawer", protocol.DOORDRAWER_TASKS, None, obs_space, act_space,
-                     _data(m.data.view), None, seed)
+    tasks = protocol.get("doordrawer", "smoke").tasks
+    spec = AgentSpec("doordrawer", tasks, None, obs_space, act_space, _data(m.data.view), None,
+                     seed)
     return m(small(m.build_config()), spec)
 
 
 def test_every_family_method_is_registered():
-    assert set(FAMILY) <= set(METHODS)
+    assert set(FAMILY) <= set(methods())
 
 
 def test_only_oracle_methods_request_the_oracle_view():
-    oracle = {name for name in METHODS if load_method(name).data.view == "oracle"}
+    oracle = {name for name in methods() if load_method(name).data.view == "oracle"}
     assert oracle == ORACLE
     for name in FAMILY:
         if name not in ORACLE:
@@ -112,7 +112,7 @@ def test_hundreds_of_updates_stay_finite_and_relabel_to_the_target(name):
         assert batch["own"].all()
     obs_space, act_space = _env_spaces()
     obs = obs_space.sample()
-    for task in protocol.DOORDRAWER_TASKS:
+    for task in protocol.get("doordrawer", "smoke").tasks:
         assert act_space.contains(agent.act(obs, task))
 
 

@@ -10,7 +10,7 @@ import pytest
 from benchmark.data import generation as gen
 from benchmark.data import spec as spec_mod
 from benchmark.data.episode import Behaviour, Episode
-from benchmark.envs import DOORDRAWER_TASKS
+from benchmark.envs.doordrawer import TASKS as DOORDRAWER_TASKS
 
 FAKE_SPEC = """
 id = "fake/tiny-v1"

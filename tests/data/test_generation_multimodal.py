@@ -6,7 +6,7 @@ import pytest
 from benchmark.data import generate, load, verify, views
 from benchmark.data.catalog import reference_manifest
 from benchmark.data.manifest import compare_fingerprints
-from benchmark.envs import MULTIMODAL_TASKS
+from benchmark.envs.multimodal import TASKS as MULTIMODAL_TASKS
 
 REPLAY = "multimodal/replay-tiny-v1"
 EXAMPLES = "multimodal/success-examples-tiny-v1"

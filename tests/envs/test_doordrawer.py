@@ -3,8 +3,9 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from benchmark.envs import DOORDRAWER_TASKS, ENV_IDS
-from benchmark.envs.doordrawer import (
+from benchmark.envs import get as get_domain
+from benchmark.envs.doordrawer import TASKS as DOORDRAWER_TASKS
+from benchmark.envs.doordrawer.env import (
     DOOR_OPEN_ANGLE,
     DRAWER_OPEN_POS,
     EPISODE_STEPS,
@@ -28,7 +29,7 @@ def test_tasks_are_the_papers_four():
 # Unbounded positions (no clipping, unlike Meta-World) and the zeroed goal are deliberate.
 @pytest.mark.filterwarnings("ignore:.*Box observation space")
 def test_check_env_through_registry():
-    made = gym.make(ENV_IDS["doordrawer"], task="drawer-close", images=False)
+    made = gym.make(get_domain("doordrawer").env_id, task="drawer-close", images=False)
     check_env(made.unwrapped, skip_render_check=True)
     made.close()
 

@@ -10,8 +10,9 @@ import pytest  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from benchmark.data.episode import Behaviour  # noqa: E402
-from benchmark.envs import ENV_IDS, MULTIMODAL_TASKS  # noqa: E402
-from benchmark.envs.multimodal import (  # noqa: E402
+from benchmark.envs import get as get_domain  # noqa: E402
+from benchmark.envs.multimodal import TASKS as MULTIMODAL_TASKS  # noqa: E402
+from benchmark.envs.multimodal.env import (  # noqa: E402
     ACTION_REPEAT,
     ACTION_SCALE,
     AGENT_STEPS,
@@ -19,7 +20,7 @@ from benchmark.envs.multimodal import (  # noqa: E402
     STATE_DIM,
     MultimodalEnv,
 )
-from benchmark.policies.multimodal import Roller  # noqa: E402
+from benchmark.envs.multimodal.policies import Roller  # noqa: E402
 
 # Per task: joint settings at the goal, just short of it, and (for the puck) relative to the goal.
 GOAL_STATES = {
@@ -64,7 +65,7 @@ def _at_goal(env, task, near_miss=False):
 
 @pytest.mark.parametrize("images", [True, False])
 def test_check_env(images):
-    e = gym.make(ENV_IDS["multimodal"], task="door-open", images=images)
+    e = gym.make(get_domain("multimodal").env_id, task="door-open", images=images)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*infinity.*")
         check_env(e.unwrapped, skip_render_check=True)

@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 
 from benchmark.data.episode import Behaviour, Episode
-from benchmark.envs import DOORDRAWER_TASKS
-from benchmark.envs.doordrawer import EPISODE_STEPS, OBS_DIM
-from benchmark.policies import make_roller
-from benchmark.policies.doordrawer import Roller
+from benchmark.envs import make_roller
+from benchmark.envs.doordrawer import TASKS as DOORDRAWER_TASKS
+from benchmark.envs.doordrawer.env import EPISODE_STEPS, OBS_DIM
+from benchmark.envs.doordrawer.policies import Roller
 
 FIELDS = ("observations", "actions", "terminated", "truncated", "rewards", "successes")
 

@@ -25,7 +25,7 @@ def test_restrictions_and_module_factory_targets():
 
 
 def test_unknown_method_is_an_error():
-    with pytest.raises(KeyError, match="registered"):
+    with pytest.raises(ValueError, match="registered"):
         plan("smoke", ["toy"], ["no-such-method"])
 
 
@@ -51,11 +51,16 @@ def test_results_of_another_config_are_rerun(tmp_path):
     assert pending([spec], tmp_path) == [spec]
 
 
-def test_profile_overrides_are_recorded_and_a_changed_file_reruns(tmp_path, monkeypatch):
-    import baselines.configs as configs
+def test_profile_overrides_are_recorded_and_a_changed_file_reruns(
+        tmp_path, monkeypatch, request):
+    from benchmark import configs
     from benchmark.results import load_result
 
-    monkeypatch.setattr(configs, "HERE", tmp_path / "configs")
+    folder = tmp_path / "configs"
+    monkeypatch.setattr(configs, "override_file",
+                        lambda pkg, suite, profile: folder / f"{suite}-{profile}.toml")
+    configs._read.cache_clear()
+    request.addfinalizer(configs._read.cache_clear)
     (tmp_path / "configs").mkdir()
     override = tmp_path / "configs" / "toy-smoke.toml"
     override.write_text("[methods.bc]\nhidden = [32]\n")

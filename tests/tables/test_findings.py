@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from baselines.registry import METHODS
+from benchmark.agent import methods
 from benchmark.tables.findings import FINDINGS, Finding, compare, verdict
 from benchmark.tables.render import paper_values
 
@@ -41,7 +41,7 @@ def test_one_seed_is_inconclusive_not_a_verdict():
 def test_every_finding_names_registered_methods_with_published_averages():
     paper = paper_values()
     for f in FINDINGS:
-        assert f.a in METHODS and f.b in METHODS
+        assert f.a in methods() and f.b in methods()
         assert "average" in paper[f.paper_table][f.a] and "average" in paper[f.paper_table][f.b]
 
 

@@ -4,7 +4,7 @@ import shutil
 import pytest
 from typer.testing import CliRunner
 
-from baselines.registry import METHODS
+from benchmark.agent import methods
 from benchmark.results import ResultError
 from benchmark.runner import execute, plan
 from benchmark.runner.cli import app
@@ -43,7 +43,7 @@ def test_cells_that_cannot_be_filled_say_why(toy_results, tmp_path):
     render("smoke", toy_results, tmp_path, curves=False)
     eb = (tmp_path / "smoke" / "eb_table1.md").read_text()
     assert f"{NOT_RUN} (0.11)" in eb  # BC is implemented but has no multimodal smoke results
-    if "ceborl" not in METHODS:
+    if "ceborl" not in methods():
         assert f"{NOT_IMPLEMENTED} (0.63)" in eb
     ds1 = (tmp_path / "smoke" / "ds_table1.md").read_text()
     assert "suite not yet implemented (31.5 ± 3.0)" in ds1
@@ -76,14 +76,17 @@ def test_tables_never_mix_profiles(toy_results, tmp_path):
 def test_results_of_an_older_protocol_are_not_scored(toy_results, tmp_path):
     results = tmp_path / "results"
     shutil.copytree(toy_results, results)
+    from benchmark.protocol import protocol_hash
+
     for path in (results / "smoke" / "toy" / "random").glob("*.json"):
         raw = json.loads(path.read_text())
-        raw["protocol_hash"] = "0" * 16
+        raw["protocol"]["source"] = "an older protocol"
+        raw["protocol_hash"] = protocol_hash(raw["protocol"])
         path.write_text(json.dumps(raw))
     render("smoke", results, tmp_path / "t", curves=False)
     board = (tmp_path / "t" / "smoke" / "leaderboard_toy.md").read_text()
     assert "| random |" not in board and "| bc |" in board
-    from benchmark.tables.render import collect
+    from benchmark.tables.scores import collect
 
     assert ("toy", "random") in collect(results, "smoke").stale
     assert STALE

@@ -58,9 +58,9 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from benchmark.envs import DOORDRAWER_TASKS
+from benchmark.envs.doordrawer import EPISODE_STEPS
+from benchmark.envs.doordrawer import TASKS as DOORDRAWER_TASKS
 
-EPISODE_STEPS = 200
 """Fixed episode length (data-sharing paper, Sec. 5: 200 steps, no termination at success)."""
 
 SUCCESS_THRESHOLD = 0.08

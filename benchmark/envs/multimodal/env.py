@@ -97,9 +97,9 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from benchmark.envs import MULTIMODAL_TASKS
+from benchmark.envs.multimodal import AGENT_STEPS
+from benchmark.envs.multimodal import TASKS as MULTIMODAL_TASKS
 
-AGENT_STEPS = 50
 """Agent steps per episode (CEBORL App. B.1: 200 simulator steps with action repeat 4)."""
 
 ACTION_REPEAT = 4

@@ -62,8 +62,8 @@ from metaworld.policies import (
 )
 
 from benchmark.data.episode import Behaviour, Episode
-from benchmark.envs import MULTIMODAL_TASKS
-from benchmark.envs.multimodal import AGENT_STEPS, MultimodalEnv
+from benchmark.envs.multimodal import TASKS as MULTIMODAL_TASKS
+from benchmark.envs.multimodal.env import AGENT_STEPS, MultimodalEnv
 
 POLICIES = ("expert", "random")
 """Behaviour policy names this domain understands."""

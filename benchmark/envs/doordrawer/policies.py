@@ -58,8 +58,8 @@ from metaworld.policies import (
 )
 
 from benchmark.data.episode import Behaviour, Episode
-from benchmark.envs import DOORDRAWER_TASKS
-from benchmark.envs.doordrawer import EPISODE_STEPS, HAND_HIGH, HAND_LOW, DoorDrawerEnv
+from benchmark.envs.doordrawer import TASKS as DOORDRAWER_TASKS
+from benchmark.envs.doordrawer.env import EPISODE_STEPS, HAND_HIGH, HAND_LOW, DoorDrawerEnv
 
 POLICIES = ("expert", "random", "waypoints")
 """Behaviour policy names this domain understands."""

@@ -1,0 +1,142 @@
+"""The score layer: tidy score records from validated results, which every renderer reads.
+
+`collect` reads every result file of one profile, asks `benchmark.results.check` about each (the
+one answer to "valid and current?"), sets stale and rejected files aside, and turns the rest into
+`Score` records, one per (suite, method, task, seed, checkpoint), holding raw counts. Tables,
+findings, aggregates and learning curves are renderers of those records; none reads a result file
+itself.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import defaultdict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from benchmark import protocol as protocol_mod
+from benchmark.results import (
+    Problem,
+    ResultError,
+    RunResult,
+    check_file,
+    scored_steps,
+    successes,
+)
+
+
+@dataclass(frozen=True)
+class Score:
+    """The evaluation of one task at one checkpoint of one run.
+
+    Attributes:
+        suite, method, task, seed: What was evaluated.
+        step: The checkpoint's gradient step.
+        successes: Successful evaluation episodes.
+        episodes: Evaluation episodes.
+        scored: Whether the protocol scores this checkpoint (the final few).
+    """
+
+    suite: str
+    method: str
+    task: str
+    seed: int
+    step: int
+    successes: int
+    episodes: int
+    scored: bool
+
+
+def records(result: RunResult) -> list[Score]:
+    """The `Score` records of one result."""
+    tasks = result.protocol["tasks"] if result.protocol["multitask"] else [result.task]
+    scored = set(scored_steps(result))
+    out = []
+    for task in tasks:
+        rows = successes(result, task)
+        for c, row in zip(result.checkpoints, rows, strict=True):
+            out.append(Score(result.suite, result.method, task, result.seed, c.step,
+                             int(row.sum()), len(row), c.step in scored))
+    return out
+
+
+@dataclass
+class Collection:
+    """The valid, current results of one profile and their score records.
+
+    Attributes:
+        profile: The profile.
+        runs: (suite, method) -> results (for provenance: seeds, code and dataset versions).
+        scores: Every `Score` of those results.
+        stale: (suite, method) pairs with results made under another protocol or config.
+        rejected: Files that failed `check` for any other reason, with their problems.
+    """
+
+    profile: str
+    runs: dict[tuple[str, str], list[RunResult]]
+    scores: list[Score] = field(default_factory=list)
+    stale: set[tuple[str, str]] = field(default_factory=set)
+    rejected: dict[Path, list[Problem]] = field(default_factory=dict)
+
+    def seed_scores(self, suite: str, method: str) -> dict[int, dict[str, float]]:
+        """Seed -> task -> success rate over the scored checkpoints x evaluation episodes."""
+        counts: dict[int, dict[str, list[int]]] = defaultdict(lambda: defaultdict(lambda: [0, 0]))
+        for s in self.scores:
+            if s.suite == suite and s.method == method and s.scored:
+                c = counts[s.seed][s.task]
+                c[0] += s.successes
+                c[1] += s.episodes
+        return {seed: {t: hits / n for t, (hits, n) in tasks.items()}
+                for seed, tasks in sorted(counts.items())}
+
+    def suite_scores(self, suite: str, method: str) -> np.ndarray | None:
+        """(seeds, tasks) matrix of the seeds that have every task of the suite, or None."""
+        tasks = protocol_mod.get(suite, self.profile).tasks
+        rows = [[s[t] for t in tasks] for _, s in sorted(self.seed_scores(suite, method).items())
+                if all(t in s for t in tasks)]
+        return np.asarray(rows) if rows else None
+
+    def curves(self, suite: str, method: str, task: str) -> dict[int, list[tuple[int, float]]]:
+        """Seed -> [(step, success rate)] of every checkpoint, in step order."""
+        out: dict[int, list[tuple[int, float]]] = defaultdict(list)
+        for s in self.scores:
+            if (s.suite, s.method, s.task) == (suite, method, task):
+                out[s.seed].append((s.step, s.successes / s.episodes))
+        return {seed: sorted(points) for seed, points in sorted(out.items())}
+
+
+def collect(results_root: Path, profile: str, *, strict: bool = True) -> Collection:
+    """Every valid, current result of `profile` under `results_root`, as score records.
+
+    A file filed under another profile, or failing `check` for a reason other than staleness, is
+    never scored: with `strict` (the tables) it is an error naming every such file and its
+    problems; otherwise it is listed in `Collection.rejected` and on stderr.
+
+    Raises:
+        ResultError: `strict` and some file was rejected.
+    """
+    runs: dict[tuple[str, str], list[RunResult]] = defaultdict(list)
+    coll = Collection(profile, {})
+    for path in sorted((Path(results_root) / profile).rglob("seed*.json")):
+        result, problems = check_file(path)
+        if result is not None and result.profile != profile:
+            problems = [*problems, Problem("path", f"profile {result.profile!r} filed under "
+                                                   f"{profile!r}")]
+        if result is not None and problems and all(p.code == "stale" for p in problems):
+            coll.stale.add((result.suite, result.method))
+            continue
+        if problems:
+            coll.rejected[path] = problems
+            if not strict:
+                print(f"{path}: rejected: " + "; ".join(map(str, problems)), file=sys.stderr)
+            continue
+        assert result is not None
+        runs[(result.suite, result.method)].append(result)
+        coll.scores.extend(records(result))
+    coll.runs = dict(runs)
+    if strict and coll.rejected:
+        raise ResultError("results that cannot be scored:\n" + "\n".join(
+            f"{path}: " + "; ".join(map(str, problems)) for path, problems in coll.rejected.items()))
+    return coll
