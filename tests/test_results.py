@@ -32,7 +32,7 @@ def test_result_records_provenance_and_raw_outcomes(result_file):
     assert result_file == result_path(result_file.parents[3], "smoke", "toy", "random", None, 0)
     assert r.schema_version == 1 and r.profile == "smoke" and r.method == "random"
     assert r.protocol_hash == p.hash and len(r.config_hash) == 16
-    assert r.datasets[0].id == "toy/reach-v0" and len(r.datasets[0].sha256) == 64
+    assert r.datasets[0].id == "toy/reach-v1" and len(r.datasets[0].sha256) == 64
     assert r.code_version and "torch" in r.packages and r.hardware["cores"] >= 1
     assert [c.step for c in r.checkpoints] == list(p.checkpoint_steps)
     assert successes(r, "left").shape == (len(p.checkpoint_steps), p.eval_episodes)
@@ -116,3 +116,89 @@ def test_committed_json_schema_is_current_and_validates(result_file):
     raw["schema_version"] = 2
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(raw, schema)
+
+
+# ------------------------------------------------------------------------- results.check
+
+
+def _moved(result_file, tmp_path, mutate=None, rel=None):
+    """A copy of the result, optionally changed and filed elsewhere, under a fresh root."""
+    raw = json.loads(result_file.read_text())
+    if mutate is not None:
+        mutate(raw)
+    rel = rel or result_file.relative_to(result_file.parents[3])
+    path = tmp_path / "results" / rel
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(raw))
+    return path
+
+
+def _codes(path):
+    from benchmark.results import check_file
+
+    return sorted({p.code for p in check_file(path)[1]})
+
+
+def test_check_passes_a_fresh_result_and_every_committed_one(result_file):
+    from benchmark.results import RESULTS_ROOT, check_file
+
+    assert check_file(result_file)[1] == []
+    committed = sorted(RESULTS_ROOT.rglob("seed*.json"))
+    assert committed
+    bad = {str(p): check_file(p)[1] for p in committed if check_file(p)[1]}
+    assert bad == {}
+
+
+def _set(key, value):
+    def mutate(raw):
+        raw[key] = value
+    return mutate
+
+
+def _bump_protocol(raw):
+    raw["protocol"]["source"] = "an older protocol"
+    raw["protocol_hash"] = protocol.protocol_hash(raw["protocol"])
+
+
+def _retune(raw):
+    from benchmark.agent import hash_config_dict
+
+    raw["config"]["unused_knob"] = 1
+    raw["config_hash"] = hash_config_dict(raw["config"])
+
+
+@pytest.mark.parametrize("mutate, rel, codes", [
+    (None, "smoke/toy/bc/seed0.json", ["path"]),                 # filed under another method
+    (None, "smoke/toy/random/seed1.json", ["path"]),             # ... another seed
+    (_set("seed", 7), "smoke/toy/random/seed7.json", ["protocol"]),  # not a protocol seed
+    (_set("task", "left"), "smoke/toy/random/left/seed0.json", ["protocol"]),  # multitask suite
+    (_set("method", "bc"), "smoke/toy/bc/seed0.json", ["name"]),  # a reference name, taken
+    (_set("method", "Evil|<b>"), None, ["name"]),                 # markup or a path in a name
+    (_set("config_hash", "0" * 16), None, ["config"]),            # hash does not match content
+    (_set("protocol_hash", "0" * 16), None, ["protocol"]),
+    (_bump_protocol, None, ["stale"]),                            # valid, but an older protocol
+    (_retune, None, ["stale"]),                                   # ... or another config
+])
+def test_check_finds_each_injected_fault(result_file, tmp_path, mutate, rel, codes):
+    assert _codes(_moved(result_file, tmp_path, mutate, rel)) == codes
+
+
+def test_check_rejects_datasets_the_protocol_does_not_name(result_file, tmp_path):
+    def other_data(raw):
+        raw["datasets"][0]["id"] = "doordrawer/multitask-v1"
+        raw["datasets"][0]["sha256"] = "not-a-sha"
+    problems = __import__("benchmark.results", fromlist=["x"]).check_file(
+        _moved(result_file, tmp_path, other_data))[1]
+    assert [p.code for p in problems] == ["dataset", "dataset"]
+    assert "not one of the protocol's ['toy/reach-v1']" in problems[0].message
+
+
+def test_plan_reruns_what_check_rejects(result_file, tmp_path):
+    from benchmark.runner.plan import pending
+
+    (spec,) = plan("smoke", ["toy"], ["random"], seeds=[0])
+    root = tmp_path / "results"
+    _moved(result_file, tmp_path)
+    assert pending([spec], root) == []
+    _moved(result_file, tmp_path, _set("config_hash", "0" * 16))
+    assert pending([spec], root) == [spec]

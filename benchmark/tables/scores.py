@@ -138,5 +138,6 @@ def collect(results_root: Path, profile: str, *, strict: bool = True) -> Collect
     coll.runs = dict(runs)
     if strict and coll.rejected:
         raise ResultError("results that cannot be scored:\n" + "\n".join(
-            f"{path}: " + "; ".join(map(str, problems)) for path, problems in coll.rejected.items()))
+            f"{path}: " + "; ".join(map(str, problems))
+            for path, problems in coll.rejected.items()))
     return coll

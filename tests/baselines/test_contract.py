@@ -61,10 +61,11 @@ def test_agent_contract(method):
     spec, env = _spec(method)
     agent = method(_config(method), spec)
     assert isinstance(agent, Agent)
-    infos = _train(agent, np.random.default_rng(0), 2)
+    infos = _train(agent, np.random.default_rng(0), 200)  # a few hundred updates on the toy data
     for info in infos:
         assert isinstance(info, dict)
         assert all(isinstance(k, str) and isinstance(v, float) for k, v in info.items())
+        assert all(np.isfinite(v) for v in info.values()), info
     obs, _ = env.reset(seed=0, options={"task": "left"})
     action = agent.act(obs, "left")
     assert action.shape == env.action_space.shape

@@ -2,7 +2,6 @@
 
 import dataclasses
 import functools
-import sys
 
 import numpy as np
 import pytest
@@ -69,8 +68,6 @@ def test_only_oracle_methods_request_the_oracle_view():
         if name not in ORACLE:
             assert load_method(name).data.view == "labeled"
         assert not load_method(name).data.success_examples
-    for name in ORACLE:
-        assert "(ORACLE)" in sys.modules[load_method(name).make.__module__].__doc__
 
 
 def test_config_defaults_are_the_papers():

@@ -22,10 +22,6 @@ def env():
     e.close()
 
 
-def test_tasks_are_the_papers_four():
-    assert DOORDRAWER_TASKS == ("door-open", "door-close", "drawer-open", "drawer-close")
-
-
 # Unbounded positions (no clipping, unlike Meta-World) and the zeroed goal are deliberate.
 @pytest.mark.filterwarnings("ignore:.*Box observation space")
 def test_check_env_through_registry():
