@@ -94,11 +94,20 @@ def tables(
         help="Tables root; default: leaderboard/tables.")] = None,
     curves: Annotated[bool, typer.Option(help="Also plot learning curves (PNG).")] = True,
 ) -> None:
-    """Render every table of both papers from existing results only."""
-    from benchmark.tables.render import TABLES_ROOT, render
+    """Render every table of both papers from existing results only.
+
+    A result file that fails `benchmark.results.check` is named (stderr and ``rejected.md``) and
+    left out; the other tables still render, and the command then exits with status 1.
+    """
+    from benchmark.tables.render import REJECTED, TABLES_ROOT, render
 
     written = render(profile, results, out or TABLES_ROOT, curves=curves)
     typer.echo(f"wrote {len(written)} files under {(out or TABLES_ROOT) / profile}")
+    if any(p.name == REJECTED for p in written):
+        where = (out or TABLES_ROOT) / profile / REJECTED
+        typer.echo(f"some result files were rejected: see {where}",
+                   err=True)
+        raise typer.Exit(1)
 
 
 def fetch_datasets(profile: str, suites: list[str]) -> list[str]:

@@ -30,6 +30,8 @@ PAPER_VALUES = Path(__file__).with_name("paper_values.toml")
 NOT_RUN = "not run at this profile"
 NOT_IMPLEMENTED = "method not yet implemented"
 STALE = "stale results (protocol or config changed): rerun"
+#: Written beside the tables, listing each result file `benchmark.results.check` rejected.
+REJECTED = "rejected.md"
 
 
 def paper_values() -> dict:
@@ -230,7 +232,7 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
     Returns:
         The files written under ``out_root/<profile>/``.
     """
-    coll = collect(results_root, profile)
+    coll = collect(results_root, profile, strict=False)
     paper = paper_values()
     out_dir = Path(out_root) / profile
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -269,6 +271,16 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
     (out_dir / "findings.md").write_text(found + "\n")
     written.append(out_dir / "findings.md")
     index.append(found)
+    rejected = out_dir / REJECTED
+    if coll.rejected:  # one bad file names itself and blocks nothing else
+        lines = [f"- `{path}`: " + "; ".join(map(str, problems))
+                 for path, problems in sorted(coll.rejected.items())]
+        text = "\n".join(["## Rejected result files (not scored)", "", *lines, ""])
+        rejected.write_text(text)
+        written.append(rejected)
+        index.append(text)
+    else:
+        rejected.unlink(missing_ok=True)
     (out_dir / "index.md").write_text("\n".join(index) + "\n")
     written.append(out_dir / "index.md")
     return written

@@ -5,7 +5,6 @@ import pytest
 from typer.testing import CliRunner
 
 from benchmark.agent import methods
-from benchmark.results import ResultError
 from benchmark.runner import execute, plan
 from benchmark.runner.cli import app
 from benchmark.tables import TABLES, paper_values, render
@@ -62,15 +61,20 @@ def test_malformed_result_rejected_by_name(toy_results, tmp_path):
     raw = json.loads(bad.read_text())
     del raw["checkpoints"][0]["evals"]
     bad.write_text(json.dumps(raw))
-    with pytest.raises(ResultError, match="seed1.json"):
-        render("smoke", results, tmp_path / "tables", curves=False)
+    written = render("smoke", results, tmp_path / "tables", curves=False)
+    rejected = tmp_path / "tables" / "smoke" / "rejected.md"
+    assert rejected in written and "seed1.json" in rejected.read_text()
+    board = (tmp_path / "tables" / "smoke" / "leaderboard_toy.md").read_text()
+    assert "| bc |" in board and "| random |" in board  # the rest still renders
+    assert "[1/2 seeds]" in board  # bc's bad seed is not scored
 
 
 def test_tables_never_mix_profiles(toy_results, tmp_path):
     results = tmp_path / "results"
     shutil.copytree(toy_results / "smoke", results / "cpu")
-    with pytest.raises(ValueError, match="filed under 'cpu'"):
-        render("cpu", results, tmp_path / "tables", curves=False)
+    render("cpu", results, tmp_path / "tables", curves=False)
+    assert "filed under 'cpu'" in (tmp_path / "tables" / "cpu" / "rejected.md").read_text()
+    assert "leaderboard_toy.md" not in {p.name for p in (tmp_path / "tables" / "cpu").iterdir()}
 
 
 def test_results_of_an_older_protocol_are_not_scored(toy_results, tmp_path):
