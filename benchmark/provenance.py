@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import functools
+import hashlib
+import importlib
 import importlib.metadata
 import os
 import platform
@@ -33,6 +35,31 @@ def code_version() -> str:
         return out.stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return f"v{benchmark.__version__}"
+
+
+#: The library's own modules whose code decides a dataset's bytes (with the domain's folder).
+GENERATOR_MODULES = ("data/episode.py", "data/format.py", "data/generation.py", "data/writer.py")
+
+
+@functools.cache
+def generator_version(domain: str) -> str:
+    """sha256 (16 hex digits) of the source code that generates `domain`'s data.
+
+    The bytes of `GENERATOR_MODULES` and of every ``.py`` file of the domain's folder, in sorted
+    order. It, the spec and the package versions decide a dataset's bytes on one platform, so
+    shards record it instead of the git state: regenerating at another commit, or in a checkout
+    with unrelated changes, gives the same bytes.
+    """
+    from benchmark import envs
+
+    root = Path(benchmark.__file__).resolve().parent
+    module = envs.get(domain).env_entry_point.partition(":")[0]
+    folder = Path(importlib.import_module(module.rpartition(".")[0]).__file__).parent
+    files = [root / m for m in GENERATOR_MODULES] + sorted(folder.glob("*.py"))
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
 
 
 @functools.cache

@@ -40,7 +40,7 @@ from benchmark.data.reader import read_metadata, read_shard
 from benchmark.data.spec import DatasetSpec, get_spec
 from benchmark.data.writer import write_shard
 from benchmark.errors import DatasetError
-from benchmark.provenance import code_version, hardware, package_versions
+from benchmark.provenance import code_version, generator_version, hardware, package_versions
 
 #: Attempts per wanted success example before a shard gives up (expert success is >= 90%).
 MAX_ATTEMPTS_PER_EXAMPLE = 20
@@ -152,7 +152,8 @@ def _shard_is_current(path: Path, spec: DatasetSpec) -> bool:
         meta = read_metadata(path)
     except DatasetError:
         return False
-    return meta.get("spec_hash") == spec.hash and meta.get("code_version") == code_version()
+    return (meta.get("spec_hash"), meta.get("generator")) == (
+        spec.hash, generator_version(spec.domain))
 
 
 def _make_shard(dataset_id: str, plan: ShardPlan, folder: str) -> str:
@@ -165,6 +166,7 @@ def _make_shard(dataset_id: str, plan: ShardPlan, folder: str) -> str:
         tasks=spec.tasks,
         spec_hash=spec.hash,
         shard=plan.name,
+        generator=generator_version(spec.domain),
         images=spec.images,
     )
     return plan.name

@@ -13,7 +13,7 @@ from mcap.writer import CompressionType, Writer
 
 from benchmark.data import format as fmt
 from benchmark.data.episode import Episode
-from benchmark.provenance import code_version, package_versions
+from benchmark.provenance import package_versions
 
 
 def encode_png(frame: np.ndarray) -> bytes:
@@ -32,6 +32,7 @@ def write_shard(
     tasks: Sequence[str],
     spec_hash: str,
     shard: str,
+    generator: str,
     images: bool = False,
 ) -> int:
     """Write `episodes` to the MCAP file `path` and return the number of episodes written.
@@ -58,7 +59,7 @@ def write_shard(
             {
                 "dataset_id": dataset_id,
                 "schema_version": str(fmt.SCHEMA_VERSION),
-                "code_version": code_version(),
+                "generator": generator,
                 "spec_hash": spec_hash,
                 "shard": shard,
                 "tasks": json.dumps(list(tasks)),

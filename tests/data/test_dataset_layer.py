@@ -126,7 +126,8 @@ def test_unknown_schema_version_refused(fake_datasets, tmp_path, monkeypatch):
                  np.zeros(1, bool), np.ones(1, bool), np.zeros((1, 4), np.float32),
                  np.zeros((1, 4), bool))
     path = tmp_path / "future.mcap"
-    write_shard(path, [ep], dataset_id="fake/tiny-v1", tasks=("a",) * 4, spec_hash="h", shard="s")
+    write_shard(path, [ep], dataset_id="fake/tiny-v1", tasks=("a",) * 4, spec_hash="h", shard="s",
+                generator="g")
     with pytest.raises(DatasetError, match="schema version '99' is not supported"):
         reader_mod.read_shard(path)
 
