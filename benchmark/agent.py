@@ -207,19 +207,7 @@ def sample_transitions(
 ) -> dict[str, np.ndarray]:
     """A uniform batch of rows of a `Transitions` (the default `Agent.sample`).
 
-    Returns a dict with ``observations, actions, next_observations, terminated, task_ids`` and,
-    when the view carries them, ``rewards`` and ``reward_mask``.
+    ``data.gather`` of `batch_size` uniform rows: ``observations, actions, next_observations,
+    terminated, task_ids`` and, when the view carries them, ``rewards`` and ``reward_mask``.
     """
-    idx = rng.integers(0, len(data.actions), size=batch_size)
-    batch = {
-        "observations": data.observations[idx],
-        "actions": data.actions[idx],
-        "next_observations": data.next_observations[idx],
-        "terminated": data.terminated[idx],
-        "task_ids": data.task_ids[idx],
-    }
-    if getattr(data, "rewards", None) is not None:
-        batch["rewards"] = data.rewards[idx]
-    if getattr(data, "reward_mask", None) is not None:
-        batch["reward_mask"] = data.reward_mask[idx]
-    return batch
+    return data.gather(rng.integers(0, len(data), size=batch_size))

@@ -129,6 +129,42 @@ class Transitions:
         """Memory held by the arrays."""
         return sum(a.nbytes for a in vars(self).values() if isinstance(a, np.ndarray))
 
+    def gather(self, rows: np.ndarray, *, images: bool = False) -> dict[str, np.ndarray]:
+        """The training batch of `rows` (a fresh copy of each field's rows).
+
+        Args:
+            rows: Row indices (any integer array; repeats allowed).
+            images: Also gather ``images`` and ``next_images`` (B, H, W, 3) uint8, the frames of
+                each row's observation and next observation (through ``image_index`` and
+                ``next_image_index``).
+
+        Returns:
+            ``observations, actions, next_observations, terminated, task_ids`` and, when the
+            view carries them, ``rewards`` and ``reward_mask`` (and the images when asked).
+
+        Raises:
+            ValueError: `images` asked of data loaded without images.
+        """
+        rows = np.asarray(rows)
+        batch = {
+            "observations": self.observations[rows],
+            "actions": self.actions[rows],
+            "next_observations": self.next_observations[rows],
+            "terminated": self.terminated[rows],
+            "task_ids": self.task_ids[rows],
+        }
+        if self.rewards is not None:
+            batch["rewards"] = self.rewards[rows]
+        if self.reward_mask is not None:
+            batch["reward_mask"] = self.reward_mask[rows]
+        if images:
+            if self.images is None or self.image_index is None or self.next_image_index is None:
+                raise ValueError(f"{self.dataset_id} was loaded without images; load it with "
+                                 "images=True (a dataset generated with images)")
+            batch["images"] = self.images[self.image_index[rows]]
+            batch["next_images"] = self.images[self.next_image_index[rows]]
+        return batch
+
 
 @dataclass(frozen=True, eq=False)
 class SuccessExamples:

@@ -78,6 +78,31 @@ def test_images_round_trip_and_index(fake_datasets):
     assert state_only.images is None
 
 
+def test_gather_is_a_batch_of_the_rows_and_their_frames(fake_datasets):
+    generate("fake/img-v1")
+    t = load("fake/img-v1", "labeled")
+    last = np.r_[np.flatnonzero(np.diff(t.episode_ids)), len(t) - 1]  # each episode's last row
+    rows = np.array([0, 3, 3, last[0], last[0] + 1, len(t) - 1])
+    b = t.gather(rows, images=True)
+    assert set(b) == {"observations", "actions", "next_observations", "terminated", "task_ids",
+                      "rewards", "reward_mask", "images", "next_images"}
+    for key in ("observations", "actions", "next_observations", "terminated", "task_ids",
+                "rewards", "reward_mask"):
+        np.testing.assert_array_equal(b[key], getattr(t, key)[rows])
+    # within an episode, row t's next frame is row t+1's frame; an episode's last row has its own
+    inner = ~np.isin(rows, last)
+    np.testing.assert_array_equal(b["next_images"][inner],
+                                  t.gather(rows[inner] + 1, images=True)["images"])
+    first_of_next = t.gather([last[0] + 1], images=True)["images"][0]
+    assert not np.array_equal(b["next_images"][3], first_of_next)
+    b["observations"][:] = 0  # a copy: the dataset is untouched
+    assert t.observations[rows].any()
+    unlabeled = load("fake/img-v1", "unlabeled", images=False)
+    assert "rewards" not in unlabeled.gather(rows) and "images" not in unlabeled.gather(rows)
+    with pytest.raises(ValueError, match="without images"):
+        unlabeled.gather(rows, images=True)
+
+
 def test_success_examples(fake_datasets):
     generate("fake/success-v1")
     ex = load("fake/success-v1", views.success_examples("door-open"))
