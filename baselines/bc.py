@@ -7,7 +7,8 @@ In door/drawer the observation carries the one-hot task id, so the same network 
 
 The paper gives no BC details beyond the shared settings of App. B.2. Decisions (deviations):
 a deterministic tanh-squashed MLP trained with mean squared error; 2 x 256 hidden units (ReLU);
-state observations only (an image encoder is not implemented yet - image runs raise).
+observations go through the ``encoder`` (``identity``: state only; image encoders arrive with the
+example-based methods, and an image run asks for one).
 
 Paper defaults: lr 3e-4 and batch 256 (App. B.2, shared by all methods).
 """
@@ -19,8 +20,9 @@ from typing import Any
 
 import numpy as np
 import torch
-from torch import nn
 
+from baselines.components.encoders import make_encoder
+from baselines.components.networks import ActionScaler, mlp
 from benchmark.agent import AgentSpec, method, sample_transitions
 
 
@@ -34,34 +36,24 @@ class Config:
     """Transitions per update (App. B.2)."""
     hidden: tuple[int, ...] = (256, 256)
     """Hidden layer widths (not stated in the paper; our decision)."""
-
-
-def mlp(sizes: list[int]) -> nn.Sequential:
-    """ReLU MLP with a linear last layer."""
-    layers: list[nn.Module] = []
-    for i in range(len(sizes) - 1):
-        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
-        if i < len(sizes) - 2:
-            layers.append(nn.ReLU())
-    return nn.Sequential(*layers)
+    encoder: str = "identity"
+    """Observation encoder, by name (`baselines.components.encoders`; not from a paper)."""
 
 
 class BCAgent:
     """A deterministic policy pi(s) = tanh(MLP(s)) rescaled to the action box."""
 
     def __init__(self, config: Config, spec: AgentSpec) -> None:
-        if len(getattr(spec.observation_space, "shape", None) or ()) != 1:
-            raise NotImplementedError("BC supports flat state observations only (no images yet)")
         self.config, self.data = config, spec.data
-        obs_dim, act_dim = spec.observation_space.shape[0], spec.action_space.shape[0]
-        self.policy = mlp([obs_dim, *config.hidden, act_dim])
-        self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=config.lr)
-        low = torch.as_tensor(spec.action_space.low, dtype=torch.float32)
-        high = torch.as_tensor(spec.action_space.high, dtype=torch.float32)
-        self.scale, self.offset = (high - low) / 2, (high + low) / 2
+        self.encoder = make_encoder(config.encoder, spec.observation_space)
+        self.obs_shape = spec.observation_space.shape
+        self.policy = mlp([self.encoder.out_dim, *config.hidden, spec.action_space.shape[0]])
+        params = [*self.encoder.parameters(), *self.policy.parameters()]
+        self.optimizer = torch.optim.Adam(params, lr=config.lr)
+        self.actions = ActionScaler(spec.action_space)
 
     def _pi(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.policy(obs)) * self.scale + self.offset
+        return self.actions.to_env(torch.tanh(self.policy(self.encoder(obs))))
 
     def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """A uniform batch of transitions."""
@@ -84,16 +76,18 @@ class BCAgent:
 
     def act(self, observation: Any, task: str) -> np.ndarray:
         """The deterministic action pi(s)."""
-        obs = torch.as_tensor(np.asarray(observation, dtype=np.float32))[None]
+        obs = torch.as_tensor(np.asarray(observation, dtype=np.float32))
         with torch.no_grad():
-            return self._pi(obs)[0].numpy()
+            return self._pi(obs.reshape(1, *self.obs_shape))[0].numpy()
 
     def state_dict(self) -> dict[str, Any]:
-        """Policy weights and optimizer state."""
-        return {"policy": self.policy.state_dict(), "optimizer": self.optimizer.state_dict()}
+        """Encoder and policy weights and optimizer state."""
+        return {"encoder": self.encoder.state_dict(), "policy": self.policy.state_dict(),
+                "optimizer": self.optimizer.state_dict()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore policy weights and optimizer state."""
+        """Restore encoder and policy weights and optimizer state."""
+        self.encoder.load_state_dict(state["encoder"])
         self.policy.load_state_dict(state["policy"])
         self.optimizer.load_state_dict(state["optimizer"])
 

@@ -1,5 +1,4 @@
 import numpy as np
-import pytest
 import torch
 
 from baselines import bc
@@ -29,12 +28,3 @@ def test_bc_learns_the_toy_tasks():
     for task in p.tasks:
         outcomes = evaluate(agent.act, env, task, range(10))
         assert np.mean([o.success for o in outcomes]) >= 0.8
-
-
-def test_bc_refuses_image_observations():
-    import gymnasium as gym
-
-    space = gym.spaces.Dict({"image": gym.spaces.Box(0, 255, (8, 8, 3), np.uint8)})
-    spec = AgentSpec("multimodal", ("a",), "a", space, gym.spaces.Box(-1, 1, (4,)), None, None, 0)
-    with pytest.raises(NotImplementedError, match="state"):
-        bc.make(bc.Config(), spec)
