@@ -15,6 +15,11 @@ rewards Sec. 4.2: "applied to both critic and actor training"); without them w =
 are averaged over the batch (sum w l / N), so a weight of 0 removes a sample and weights of 1 are
 plain CQL. Tasks are told apart by the observation (one-hot in obs): only obs/act dims matter here.
 
+The construction CQL shares with RCE (`baselines.learners.rce`) is `ActorCritic`: the encoder slot
+(``encoder``, `baselines.components.encoders`; ``identity`` for state), critic ensemble and target,
+tanh-Gaussian actor, one fused Adam, the learner's generators, the step, torch.compile, ``act``,
+``q_values`` and the state dicts; `CQL` adds the entropy coefficient, alpha' and its losses.
+
 Deviations from the reference code (aviralkumar2907/CQL, d4rl/rlkit/torch/sac/cql.py), none of which
 changes the objective:
 - The critics are one ensemble with stacked weights evaluated with batched matmuls, and every
@@ -38,13 +43,18 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 import torch
 import torch.nn.functional as F
+from gymnasium import spaces
 from torch import Tensor, nn
+
+from baselines.components.encoders import make_encoder
+from baselines.components.networks import MLP
 
 
 @dataclass(frozen=True)
@@ -55,6 +65,9 @@ class Config:
     the same values serve both papers' baselines; per-suite overrides (AntMaze) live in data files.
     """
 
+    encoder: str = "identity"
+    """Observation encoder, by name (`baselines.components.encoders`): ``identity`` reads state
+    observations; image observations need an image encoder (not from a paper: the slot)."""
     hidden_dims: tuple[int, ...] = (256, 256, 256)
     """Hidden sizes of actor and critics: 3x256 (CQL repo d4rl examples, M=256, three layers)."""
     discount: float = 0.99
@@ -162,28 +175,17 @@ class CriticEnsemble(nn.Module):
         return (q + bs[-1][..., 0]).view(e, n_states, k)
 
 
-class TanhGaussianActor(nn.Module):
+class TanhGaussianActor(MLP):
     """SAC actor: MLP -> (mean, log std) of a Gaussian, squashed by tanh into [-1, 1]^|A|."""
 
     def __init__(self, obs_dim: int, act_dim: int, hidden_dims: tuple[int, ...],
                  log_std_min: float, log_std_max: float, generator: torch.Generator | None = None):
-        super().__init__()
-        dims = [obs_dim, *hidden_dims, 2 * act_dim]
-        pairs = zip(dims[:-1], dims[1:], strict=True)
-        self.layers = nn.ModuleList(nn.Linear(i, o) for i, o in pairs)
-        for layer in self.layers:  # re-draw nn.Linear's default init from our generator
-            bound = 1.0 / math.sqrt(layer.in_features)
-            with torch.no_grad():
-                layer.weight.uniform_(-bound, bound, generator=generator)
-                layer.bias.uniform_(-bound, bound, generator=generator)
+        super().__init__([obs_dim, *hidden_dims, 2 * act_dim], generator)
         self.log_std_min, self.log_std_max = log_std_min, log_std_max
 
     def forward(self, obs: Tensor) -> tuple[Tensor, Tensor]:
         """Mean and clamped log std of the pre-tanh Gaussian, each (B, |A|)."""
-        h = obs
-        for layer in self.layers[:-1]:
-            h = F.relu(layer(h))
-        mean, log_std = self.layers[-1](h).chunk(2, dim=-1)
+        mean, log_std = super().forward(obs).chunk(2, dim=-1)
         return mean, log_std.clamp(self.log_std_min, self.log_std_max)
 
 
@@ -208,27 +210,53 @@ def tanh_gaussian_log_prob(mean: Tensor, log_std: Tensor, actions: Tensor) -> Te
     return log_prob.sum(-1)
 
 
-# ---------------------------------------------------------------------------------------- learner
+# ---------------------------------------------------------------------------------------- core
 
 
-class CQL:
-    """CQL learner: ``update(batch) -> dict[str, float]``, ``act``, ``q_values``, state dicts.
+CRITIC_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+
+
+def state_space(obs_dim: int) -> spaces.Box:
+    """A flat state Box of `obs_dim` dims (what an int observation size stands for)."""
+    return spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
+
+
+class ActorCritic:
+    """The conservative actor-critic core CQL and RCE share: networks, optimizer, targets, RNG.
+
+    Builds the encoder (``config.encoder`` for `observation_space`), the critic ensemble and its
+    target, the tanh-Gaussian actor, one fused Adam over critic (+ encoder), actor and any
+    ``extra_groups``, and the learner's own generators; provides the step (one backward of the
+    summed loss, Adam, Polyak target update), optional torch.compile of ``losses``, ``act``,
+    ``q_values`` and the state dicts. A learner subclasses it with its ``losses`` and ``update``.
 
     Args:
-        obs_dim: observation size (task one-hot included).
-        act_dim: action size; actions live in [-1, 1]^act_dim.
-        config: hyperparameters (defaults: the paper's).
-        seed: seeds parameter init and every sample the learner draws (its own torch.Generator).
+        observation_space: The env's observation space (an int d stands for a flat state Box).
+        act_dim: Action size; actions live in [-1, 1]^act_dim.
+        settings: The shared settings, kept as ``self.settings`` (CQL's `Config`; a learner
+            whose config nests it passes ``config.cql``).
+        config: The learner's own config, kept as ``self.config``, saved in the state dict and
+            checked on load (default: `settings`).
+        seed: Seeds parameter init (generator ``seed``) and every sample the learner draws
+            (``seed + 1`` for updates, ``seed + 2`` for sampled actions in ``act``).
         device: torch device of parameters and batches.
+        extra_groups: Further optimizer parameter groups (e.g. CQL's log alpha), after the
+            critic's and the actor's.
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, config: Config = Config(), seed: int = 0,
-                 device: str | torch.device = "cpu"):
-        self.config, self.obs_dim, self.act_dim = config, obs_dim, act_dim
+    def __init__(self, observation_space: spaces.Space | int, act_dim: int, settings: Config,
+                 seed: int = 0, device: str | torch.device = "cpu",
+                 extra_groups: Sequence[dict[str, Any]] = (), config: Any = None):
+        if isinstance(observation_space, int):
+            observation_space = state_space(observation_space)
+        self.settings = c = settings
+        self.config = settings if config is None else config
+        self.observation_space, self.act_dim = observation_space, act_dim
         self.device = torch.device(device)
+        self.encoder = make_encoder(c.encoder, observation_space).to(self.device)
+        self.obs_dim = obs_dim = self.encoder.out_dim
         g = torch.Generator().manual_seed(seed)
-        c = config
-        dtype = {"float32": torch.float32, "bfloat16": torch.bfloat16}[c.critic_matmul_dtype]
+        dtype = CRITIC_DTYPES[c.critic_matmul_dtype]
         self.critic = CriticEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics, g,
                                      dtype).to(self.device)
         self.target_critic = CriticEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics,
@@ -237,17 +265,12 @@ class CQL:
         self.target_critic.requires_grad_(False)
         self.actor = TanhGaussianActor(obs_dim, act_dim, c.hidden_dims, c.log_std_min,
                                        c.log_std_max, g).to(self.device)
-        self.log_alpha = nn.Parameter(torch.tensor(math.log(c.entropy_coef), device=self.device))
-        self.log_alpha_prime = nn.Parameter(torch.zeros((), device=self.device))  # alpha' = 1
-        self.target_entropy = -float(act_dim) if c.target_entropy is None else c.target_entropy
         groups: list[dict[str, Any]] = [
-            {"params": list(self.critic.parameters()), "lr": c.critic_lr},
+            {"params": [*self.critic.parameters(), *self.encoder.parameters()],
+             "lr": c.critic_lr},
             {"params": list(self.actor.parameters()), "lr": c.actor_lr},
+            *extra_groups,
         ]
-        if c.auto_entropy:  # rlkit steps log alpha with the policy learning rate
-            groups.append({"params": [self.log_alpha], "lr": c.actor_lr})
-        if c.lagrange:
-            groups.append({"params": [self.log_alpha_prime], "lr": c.alpha_prime_lr})
         # One Adam over every group equals separate Adams (its update is per element).
         self.optimizer = torch.optim.Adam(groups, **_fastest_adam_kwargs(self.device))
         self._online = list(self.critic.parameters())
@@ -262,6 +285,130 @@ class CQL:
                 self._compiled = torch.compile(self.losses, dynamic=False)
             except Exception as err:  # pragma: no cover - depends on the installation
                 warnings.warn(f"torch.compile unavailable ({err!r}); using eager", stacklevel=2)
+
+    def losses(self, *args: Any) -> tuple[Tensor, dict[str, Tensor]]:
+        """The learner's summed loss and its info, from the pre-step parameters."""
+        raise NotImplementedError
+
+    def encode(self, obs: Tensor) -> Tensor:
+        """Features of observations (B, *shape) -> (B, obs_dim)."""
+        return self.encoder(torch.as_tensor(obs, device=self.device))
+
+    def _losses(self, *args: Any) -> tuple[Tensor, dict[str, Tensor]]:
+        if self._compiled is not None:
+            try:
+                return self._compiled(*args)
+            except Exception as err:  # compile errors surface at the first call
+                warnings.warn(f"torch.compile failed ({type(err).__name__}: {err}); using eager",
+                              stacklevel=3)
+                self._compiled = None
+        return self.losses(*args)
+
+    def step(self, *args: Any) -> dict[str, float]:
+        """Losses of ``args``, one backward and Adam step, the target update; info as floats."""
+        loss, info = self._losses(*args)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        with torch.no_grad():
+            torch._foreach_lerp_(self._target, self._online, self.settings.tau)
+        self.steps += 1
+        # One device->host transfer for all statistics.
+        values = torch.stack([v.float() for v in info.values()]).tolist()
+        return dict(zip(info, values, strict=True))
+
+    # -------------------------------------------------------------------------------- inference
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """Action(s) in [-1, 1] for one observation or a batch: tanh(mean), or a sample."""
+        x = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device)
+        shape = self.observation_space.shape
+        single = x.shape == shape
+        mean, log_std = self.actor(self.encoder(x.reshape(-1, *shape)))
+        if deterministic:
+            action = torch.tanh(mean)
+        else:
+            eps = torch.randn(mean.shape, generator=self._act_generator).to(self.device)
+            action = tanh_gaussian_sample(mean, log_std, eps)[0]
+        action = action.cpu().numpy()
+        return action[0] if single else action
+
+    @torch.no_grad()
+    def q_values(self, obs: Tensor, actions: Tensor, chunk: int = 65536) -> Tensor:
+        """Min_e Q_e(s, a) for obs (n, ...), actions (n, da) -> (n,), chunked, without gradients."""
+        obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+        actions = torch.as_tensor(actions, dtype=torch.float32, device=self.device)
+        out = [self.critic(self.encoder(o), a.unsqueeze(1)).amin(0).squeeze(-1)
+               for o, a in zip(obs.split(chunk), actions.split(chunk), strict=True)]
+        return torch.cat(out) if out else obs.new_zeros(0)
+
+    # -------------------------------------------------------------------------------- state
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to resume training bit for bit (networks, optimizer, RNG, step)."""
+        return {
+            "config": asdict(self.config),
+            "encoder": self.encoder.state_dict(),
+            "critic": self.critic.state_dict(),
+            "target_critic": self.target_critic.state_dict(),
+            "actor": self.actor.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "generator": self._generator.get_state(),
+            "act_generator": self._act_generator.get_state(),
+            "steps": self.steps,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what ``state_dict`` returned (the config must match)."""
+        saved, mine = _as_tuples(state["config"]), asdict(self.config)
+        if saved != mine:
+            raise ValueError(f"config mismatch: saved {saved}, learner {mine}")
+        self.encoder.load_state_dict(state["encoder"])
+        self.critic.load_state_dict(state["critic"])
+        self.target_critic.load_state_dict(state["target_critic"])
+        self.actor.load_state_dict(state["actor"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self._generator.set_state(state["generator"])
+        self._act_generator.set_state(state["act_generator"])
+        self.steps = int(state["steps"])
+
+
+def _as_tuples(value: Any) -> Any:
+    """A saved config dict with lists back as tuples (nested configs included)."""
+    if isinstance(value, dict):
+        return {k: _as_tuples(v) for k, v in value.items()}
+    return tuple(value) if isinstance(value, list) else value
+
+
+# ---------------------------------------------------------------------------------------- learner
+
+
+class CQL(ActorCritic):
+    """CQL learner: ``update(batch) -> dict[str, float]``, ``act``, ``q_values``, state dicts.
+
+    Args:
+        observation_space: The env's observation space, read through ``config.encoder`` (an
+            int d stands for a flat state Box of d dims, task one-hot included).
+        act_dim: action size; actions live in [-1, 1]^act_dim.
+        config: hyperparameters (defaults: the paper's).
+        seed: seeds parameter init and every sample the learner draws (its own torch.Generator).
+        device: torch device of parameters and batches.
+    """
+
+    def __init__(self, observation_space: spaces.Space | int, act_dim: int,
+                 config: Config = Config(), seed: int = 0, device: str | torch.device = "cpu"):
+        c = config
+        device = torch.device(device)
+        self.log_alpha = nn.Parameter(torch.tensor(math.log(c.entropy_coef), device=device))
+        self.log_alpha_prime = nn.Parameter(torch.zeros((), device=device))  # alpha' = 1
+        self.target_entropy = -float(act_dim) if c.target_entropy is None else c.target_entropy
+        extra: list[dict[str, Any]] = []
+        if c.auto_entropy:  # rlkit steps log alpha with the policy learning rate
+            extra.append({"params": [self.log_alpha], "lr": c.actor_lr})
+        if c.lagrange:
+            extra.append({"params": [self.log_alpha_prime], "lr": c.alpha_prime_lr})
+        super().__init__(observation_space, act_dim, c, seed, device, extra)
 
     # -------------------------------------------------------------------------------- sampling
 
@@ -376,8 +523,9 @@ class CQL:
         """One gradient step on actor and critics, then the target update.
 
         Args:
-            batch: ``observations`` (B, ds), ``actions`` (B, da), ``rewards`` (B,),
-                ``next_observations`` (B, ds), ``terminated`` (B,) float, optional ``weights`` (B,).
+            batch: ``observations`` (B, ...), ``actions`` (B, da), ``rewards`` (B,),
+                ``next_observations`` (B, ...), ``terminated`` (B,) float, optional ``weights``
+                (B,); observations go through the encoder.
             weights: per-sample weights in [0, 1] (or pass them as ``batch["weights"]``).
 
         Returns:
@@ -387,92 +535,30 @@ class CQL:
             weights = batch.get("weights")
         elif "weights" in batch:
             raise ValueError("weights given twice: as an argument and as batch['weights']")
-        obs = batch["observations"]
+        obs = self.encode(batch["observations"])
         b = obs.shape[0]
         weights = obs.new_ones(b) if weights is None else weights.reshape(b).to(obs.dtype)
         noise = self.sample_noise(b)
         bc = obs.new_tensor(float(self.steps < self.config.bc_steps))
-        args = (obs, batch["actions"], batch["rewards"].reshape(b).to(obs.dtype),
-                batch["next_observations"], batch["terminated"].reshape(b).to(obs.dtype),
-                weights, noise, bc)
-        loss, info = self._losses(*args)
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        self.optimizer.step()
-        with torch.no_grad():
-            torch._foreach_lerp_(self._target, self._online, self.config.tau)
-        self.steps += 1
-        # One device->host transfer for all statistics.
-        values = torch.stack([v.float() for v in info.values()]).tolist()
-        return dict(zip(info, values, strict=True))
-
-    def _losses(self, *args: Any) -> tuple[Tensor, dict[str, Tensor]]:
-        if self._compiled is not None:
-            try:
-                return self._compiled(*args)
-            except Exception as err:  # compile errors surface at the first call
-                warnings.warn(f"torch.compile failed ({type(err).__name__}: {err}); using eager",
-                              stacklevel=3)
-                self._compiled = None
-        return self.losses(*args)
-
-    # -------------------------------------------------------------------------------- inference
-
-    @torch.no_grad()
-    def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
-        """Action(s) in [-1, 1] for obs (ds,) or (n, ds): tanh(mean), or a sample."""
-        x = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device)
-        single = x.ndim == 1
-        mean, log_std = self.actor(x.reshape(-1, self.obs_dim))
-        if deterministic:
-            action = torch.tanh(mean)
-        else:
-            eps = torch.randn(mean.shape, generator=self._act_generator).to(self.device)
-            action = tanh_gaussian_sample(mean, log_std, eps)[0]
-        action = action.cpu().numpy()
-        return action[0] if single else action
-
-    @torch.no_grad()
-    def q_values(self, obs: Tensor, actions: Tensor, chunk: int = 65536) -> Tensor:
-        """Min_e Q_e(s, a) for obs (n, ds), actions (n, da) -> (n,), chunked, without gradients."""
-        obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
-        actions = torch.as_tensor(actions, dtype=torch.float32, device=self.device)
-        out = [self.critic(o, a.unsqueeze(1)).amin(0).squeeze(-1)
-               for o, a in zip(obs.split(chunk), actions.split(chunk), strict=True)]
-        return torch.cat(out) if out else obs.new_zeros(0)
+        return self.step(obs, batch["actions"], batch["rewards"].reshape(b).to(obs.dtype),
+                         self.encode(batch["next_observations"]),
+                         batch["terminated"].reshape(b).to(obs.dtype), weights, noise, bc)
 
     # -------------------------------------------------------------------------------- state
 
     def state_dict(self) -> dict[str, Any]:
-        """Everything needed to resume training bit for bit (networks, optimizer, RNG, step)."""
-        return {
-            "config": asdict(self.config),
-            "critic": self.critic.state_dict(),
-            "target_critic": self.target_critic.state_dict(),
-            "actor": self.actor.state_dict(),
+        """The core's state and the entropy coefficient and alpha'."""
+        return super().state_dict() | {
             "log_alpha": self.log_alpha.detach().clone(),
             "log_alpha_prime": self.log_alpha_prime.detach().clone(),
-            "optimizer": self.optimizer.state_dict(),
-            "generator": self._generator.get_state(),
-            "act_generator": self._act_generator.get_state(),
-            "steps": self.steps,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what ``state_dict`` returned (the config must match)."""
-        saved = {k: tuple(v) if isinstance(v, list) else v for k, v in state["config"].items()}
-        if saved != asdict(self.config):
-            raise ValueError(f"config mismatch: saved {saved}, learner {asdict(self.config)}")
-        self.critic.load_state_dict(state["critic"])
-        self.target_critic.load_state_dict(state["target_critic"])
-        self.actor.load_state_dict(state["actor"])
+        super().load_state_dict(state)
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"])
             self.log_alpha_prime.copy_(state["log_alpha_prime"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        self._generator.set_state(state["generator"])
-        self._act_generator.set_state(state["act_generator"])
-        self.steps = int(state["steps"])
 
 
 def _fastest_adam_kwargs(device: torch.device) -> dict[str, bool]:

@@ -174,3 +174,22 @@ def test_compile_failure_falls_back_to_eager(monkeypatch):
         info = learner.update(_batch())
     assert info == eager.update(_batch())
     assert learner._compiled is None
+
+
+def test_observation_space_goes_through_the_encoder():
+    """A Box space and its size build the same learner; a (d, 1) Box is flattened by identity."""
+    import gymnasium as gym
+
+    box = gym.spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
+    column = gym.spaces.Box(-np.inf, np.inf, (OBS, 1), np.float32)
+    a, b, c = CQL(OBS, ACT, SMALL, seed=2), CQL(box, ACT, SMALL, seed=2), CQL(column, ACT, SMALL,
+                                                                            seed=2)
+    assert a.obs_dim == b.obs_dim == c.obs_dim == OBS
+    batches = [_batch(i) for i in range(3)]
+    cols = [{k: v.unsqueeze(-1) if k.endswith("observations") else v for k, v in x.items()}
+            for x in batches]
+    assert ([a.update(x) for x in batches] == [b.update(x) for x in batches]
+            == [c.update(x) for x in cols])
+    obs = np.random.default_rng(0).normal(size=(4, OBS)).astype(np.float32)
+    np.testing.assert_array_equal(a.act(obs), c.act(obs[..., None]))
+    np.testing.assert_array_equal(a.act(obs[0]), c.act(obs[0, :, None]))
