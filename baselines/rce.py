@@ -32,8 +32,9 @@ class Config:
     shared_fraction: float = 0.5
     """Share of each task's replay rows shared from other tasks (our decision)."""
     rce: RCEConfig = RCEConfig()
-    """RCE learner settings (n-step 10, lr 3e-4, gamma 0.99, tau 0.005, 1e-4 entropy; CQL alpha
-    0.1 of App. B.2 on the logits; baselines/learners/rce.py)."""
+    """RCE learner settings: ``n_step`` 10 and ``entropy_coef`` 1e-4 (RCE), and ``cql``, the
+    shared actor-critic settings (lr 3e-4, gamma 0.99, tau 0.005 of RCE; CQL alpha 0.1 of App. B.2
+    on the logits; baselines/learners/rce.py)."""
 
 
 @method(name="rce", config=Config, view="labeled")

@@ -15,16 +15,18 @@ methods differ here (Sec. 3-5):
 
 from __future__ import annotations
 
-import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 import torch
 import torch.nn.functional as F
-from torch import nn
 
-from benchmark.tasks import condition_on_task
+from baselines.components.networks import MLP, mlp
+
+Relabel = Callable[[np.ndarray, "int | np.ndarray"], np.ndarray]
+"""``relabel(obs, task_id)``: obs with its task indicator set (`baselines.learners.multitask`)."""
 
 
 class RewardSource(Protocol):
@@ -33,8 +35,14 @@ class RewardSource(Protocol):
     view: str
     """The dataset view the source needs (``labeled`` or ``oracle``)."""
 
-    def setup(self, data: Any, domain: str, seed: int) -> None:
-        """Prepare once, at agent construction (e.g. train a classifier)."""
+    def setup(self, data: Any, relabel: Relabel | None, seed: int) -> None:
+        """Prepare once, at agent construction (e.g. train a classifier).
+
+        Args:
+            data: The agent's `Transitions`.
+            relabel: Sets the task indicator of observations; None when they carry none.
+            seed: The run's seed.
+        """
 
     def rewards(self, batch: dict[str, np.ndarray]) -> np.ndarray:
         """(B,) float32 rewards of the batch rows for their ``target`` tasks."""
@@ -57,7 +65,7 @@ class _Fixed:
 
     view = "labeled"
 
-    def setup(self, data: Any, domain: str, seed: int) -> None:
+    def setup(self, data: Any, relabel: Relabel | None, seed: int) -> None:
         """Keep the data's labels."""
         self.labels = _own_labels(data)
 
@@ -92,7 +100,7 @@ class TrueRewards(_Fixed):
 
     view = "oracle"
 
-    def setup(self, data: Any, domain: str, seed: int) -> None:
+    def setup(self, data: Any, relabel: Relabel | None, seed: int) -> None:
         """Keep the (N, K) oracle rewards."""
         if data.rewards is None or data.rewards.ndim != 2:
             raise ValueError("TrueRewards needs the 'oracle' view (rewards (N, K))")
@@ -115,20 +123,6 @@ class ClassifierConfig:
     """Examples per step, split evenly over tasks (ORIL reward classifier: 256)."""
     hidden_dims: tuple[int, ...] = (256, 256)
     """Hidden widths of the classifier MLP (not in the papers; our decision)."""
-
-
-def _mlp(sizes: list[int], generator: torch.Generator) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for i in range(len(sizes) - 1):
-        lin = nn.Linear(sizes[i], sizes[i + 1])
-        bound = 1.0 / math.sqrt(sizes[i])
-        with torch.no_grad():
-            lin.weight.uniform_(-bound, bound, generator=generator)
-            lin.bias.uniform_(-bound, bound, generator=generator)
-        layers.append(lin)
-        if i < len(sizes) - 2:
-            layers.append(nn.ReLU())
-    return nn.Sequential(*layers)
 
 
 class LearnedClassifier:
@@ -155,15 +149,15 @@ class LearnedClassifier:
         if kind not in ("supervised", "success"):
             raise ValueError(f"kind must be 'supervised' or 'success', got {kind!r}")
         self.kind, self.relabel_own, self.config = kind, relabel_own, config
-        self.net: nn.Sequential | None = None
+        self.net: MLP | None = None
 
-    def setup(self, data: Any, domain: str, seed: int) -> None:
+    def setup(self, data: Any, relabel: Relabel | None, seed: int) -> None:
         """Train the classifier on `data` (``config.steps`` Adam steps)."""
         labels = _own_labels(data)
-        self.labels, self.domain = labels, domain
+        self.labels = labels
         c = self.config
         g = torch.Generator().manual_seed(seed + 17)
-        self.net = _mlp([data.next_observations.shape[1], *c.hidden_dims, 1], g)
+        self.net = mlp([data.next_observations.shape[1], *c.hidden_dims, 1], g)
         opt = torch.optim.Adam(self.net.parameters(), lr=c.lr)
         rng = np.random.default_rng([seed, 17])
         k = len(data.tasks)
@@ -191,7 +185,9 @@ class LearnedClassifier:
                                                        n[rng.integers(0, len(n), per_task - half)]])
                                        for p, n in pools])
                 y = np.tile(np.r_[np.ones(half), np.zeros(per_task - half)], k)
-            x = condition_on_task(domain, data.next_observations[rows], target)
+            x = data.next_observations[rows]
+            if relabel is not None:
+                x = relabel(x, target)
             logits = self.net(torch.from_numpy(x)).squeeze(-1)
             loss = F.binary_cross_entropy_with_logits(
                 logits, torch.as_tensor(y, dtype=torch.float32))

@@ -12,39 +12,77 @@ CDS's practice of sampling D_i and D_{j->i} in equal amounts (our reading; the t
 ratio). The reward source gives each row its reward for its target task, the sharing rule its
 weight, and `baselines.learners.cql.CQL` takes the step with those weights on critic and actor.
 
+A single-task run (``spec.task`` set: K = 1, the run's task) is the same agent with one block; in
+a domain whose observations carry no task indicator (multimodal) nothing is relabeled and
+`benchmark.tasks` is never asked to (shared rows, if any, are other tasks' rows as they are).
+
 Sampling is vectorised (no per-task Python loop): rows are addressed through the permutation that
-groups the data by task, so own and shared indices for all tasks come from one uniform draw each.
+groups the data by task, so own and shared indices for all tasks come from one uniform draw each;
+the rows' fields come from the dataset's own `Transitions.gather`.
 """
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 import torch
 
+from baselines.components.networks import ActionScaler
 from baselines.components.rewards import RewardSource
 from baselines.components.sharing import SharingRule
 from baselines.learners.cql import CQL
 from baselines.learners.cql import Config as CQLConfig
 from benchmark.agent import AgentSpec
-from benchmark.tasks import condition_on_task, domain_of
+from benchmark.tasks import TASK_INDICATORS, condition_on_task, domain_of
+
+Relabel = Callable[[np.ndarray, "int | np.ndarray"], np.ndarray]
+"""``relabel(obs (..., d), task_id) -> obs`` with the task indicator set to `task_id` (dataset
+task ids, one or one per row)."""
+
+
+def agent_tasks(spec: AgentSpec) -> tuple[str, ...]:
+    """The tasks the agent trains for: every task of a multi-task run, or the run's one task."""
+    return tuple(spec.tasks) if spec.task is None else (spec.task,)
+
+
+def task_relabeler(suite: str, num_tasks: int) -> Relabel | None:
+    """`condition_on_task` for the suite's domain, or None when observations carry no indicator.
+
+    Raises:
+        ValueError: Several tasks but no task indicator (one agent could not tell them apart).
+    """
+    domain = domain_of(suite)
+    if domain not in TASK_INDICATORS:
+        if num_tasks > 1:
+            raise ValueError(f"{suite}: a multi-task agent needs a task indicator in the "
+                             f"observation, and {domain} observations carry none")
+        return None
+    return functools.partial(condition_on_task, domain)
 
 
 class TaskBalancedSampler:
     """Task-blocked batches of own and shared rows, relabeled to their target task.
 
     Args:
-        data: `Transitions` of every task (``task_ids`` index ``tasks``).
-        domain: Domain whose task indicator is relabeled.
-        num_tasks: K.
-        batch_size: Rows per batch; each task gets ``batch_size // K``.
-        shared_fraction: Share of each task's rows drawn from the other tasks.
+        data: `Transitions` (``task_ids`` index ``data.tasks``).
+        targets: The dataset task ids trained for, one block each (all tasks of a multi-task
+            run, the run's task for a single-task one).
+        batch_size: Rows per batch; each target gets ``batch_size // len(targets)``.
+        shared_fraction: Share of each block drawn from the rows of other tasks.
+        relabel: Sets the task indicator of the block's observations to its target; None when
+            observations carry no indicator (nothing is relabeled).
     """
 
-    def __init__(self, data: Any, domain: str, num_tasks: int, batch_size: int,
-                 shared_fraction: float):
-        self.data, self.domain, self.k = data, domain, num_tasks
+    def __init__(self, data: Any, targets: Sequence[int], batch_size: int,
+                 shared_fraction: float, relabel: Relabel | None):
+        self.data, self.relabel = data, relabel
+        targets = np.asarray(targets, np.int64)
+        self.k = num_tasks = len(targets)
+        if num_tasks < 1:
+            raise ValueError("no target tasks")
         self.per_task = batch_size // num_tasks
         if self.per_task < 1:
             raise ValueError(f"batch_size {batch_size} < number of tasks {num_tasks}")
@@ -54,15 +92,16 @@ class TaskBalancedSampler:
             raise ValueError("every task block needs at least one own row")
         task_ids = np.asarray(data.task_ids)
         self.order = np.argsort(task_ids, kind="stable")
-        self.sizes = np.bincount(task_ids, minlength=num_tasks)
+        sizes = np.bincount(task_ids, minlength=len(data.tasks))
+        starts = np.r_[0, np.cumsum(sizes)[:-1]]
+        self.sizes, self.starts = sizes[targets], starts[targets]
         if (self.sizes == 0).any():
-            raise ValueError(f"tasks without data: {np.flatnonzero(self.sizes == 0).tolist()}")
+            raise ValueError(f"tasks without data: {targets[self.sizes == 0].tolist()}")
         if self.n_shared and (len(task_ids) - self.sizes == 0).any():
             raise ValueError("sharing needs data of at least two tasks")
-        self.starts = np.r_[0, np.cumsum(self.sizes)[:-1]]
         blocks = np.c_[np.zeros((num_tasks, self.n_own), bool),
                        np.ones((num_tasks, self.n_shared), bool)]
-        self.target = np.repeat(np.arange(num_tasks), self.per_task)
+        self.target = np.repeat(targets, self.per_task)
         self.shared_slots = blocks.reshape(-1)
 
     def rows(self, rng: np.random.Generator) -> np.ndarray:
@@ -78,27 +117,27 @@ class TaskBalancedSampler:
     def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """A relabeled batch.
 
-        Keys: ``rows, target, own, observations, next_observations, actions, terminated``.
+        Keys: ``rows, target, own, observations, next_observations, actions, terminated``
+        (float32) and ``task_ids`` (of origin). The view's labels are left out: the training
+        reward is the reward source's.
         """
         rows = self.rows(rng)
-        d = self.data
-        return {
-            "rows": rows,
-            "target": self.target,
-            "own": d.task_ids[rows] == self.target,
-            "observations": condition_on_task(self.domain, d.observations[rows], self.target),
-            "next_observations": condition_on_task(self.domain, d.next_observations[rows],
-                                                   self.target),
-            "actions": d.actions[rows],
-            "terminated": d.terminated[rows].astype(np.float32),
-        }
+        batch = self.data.gather(rows)
+        batch.pop("rewards", None)
+        batch.pop("reward_mask", None)
+        if self.relabel is not None:
+            batch["observations"] = self.relabel(batch["observations"], self.target)
+            batch["next_observations"] = self.relabel(batch["next_observations"], self.target)
+        batch["terminated"] = batch["terminated"].astype(np.float32)
+        return {"rows": rows, "target": self.target, "own": batch["task_ids"] == self.target,
+                **batch}
 
 
 class MultiTaskCQL:
-    """One task-conditioned CQL agent for every task of a multi-task suite.
+    """One task-conditioned CQL agent for every task of a multi-task suite (or one task).
 
     Args:
-        spec: The runner's spec (multi-task: ``spec.task`` is None).
+        spec: The runner's spec (multi-task: ``spec.task`` is None; single-task: K = 1).
         reward_source: Gives each row its reward for its target task.
         sharing: Gives the shared fraction and per-row weights.
         cql_config: CQL hyperparameters.
@@ -107,28 +146,23 @@ class MultiTaskCQL:
 
     def __init__(self, spec: AgentSpec, reward_source: RewardSource, sharing: SharingRule,
                  cql_config: CQLConfig, batch_size: int):
-        if len(getattr(spec.observation_space, "shape", None) or ()) != 1:
-            raise NotImplementedError("state observations only (no image encoder yet)")
-        self.tasks = tuple(spec.tasks)
-        self.domain = domain_of(spec.suite)
-        self.reward_source, self.sharing = reward_source, sharing
+        # The learner first: a config its encoder cannot serve fails before any data work.
+        self.learner = CQL(spec.observation_space, spec.action_space.shape[0], cql_config,
+                           seed=spec.seed)
         data = spec.data
-        low = np.asarray(spec.action_space.low, np.float32)
-        high = np.asarray(spec.action_space.high, np.float32)
-        self.scale, self.offset = (high - low) / 2, (high + low) / 2
-        self.sampler = TaskBalancedSampler(data, self.domain, len(self.tasks), batch_size,
-                                           sharing.shared_fraction)
-        # The learner's actions live in [-1, 1]^|A|.
-        self._normalise = not (np.all(self.scale == 1) and np.all(self.offset == 0))
-        reward_source.setup(data, self.domain, spec.seed)
-        self.learner = CQL(spec.observation_space.shape[0], spec.action_space.shape[0],
-                           cql_config, seed=spec.seed)
+        self.tasks = agent_tasks(spec)
+        self.data_tasks = tuple(data.tasks)
+        self.relabel = task_relabeler(spec.suite, len(self.tasks))
+        self.reward_source, self.sharing = reward_source, sharing
+        self.actions = ActionScaler(spec.action_space)  # the learner's actions live in [-1, 1]
+        self.sampler = TaskBalancedSampler(data, [self.data_tasks.index(t) for t in self.tasks],
+                                           batch_size, sharing.shared_fraction, self.relabel)
+        reward_source.setup(data, self.relabel, spec.seed)
 
     def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """A task-balanced, relabeled batch with ``rewards`` from the reward source."""
         batch = self.sampler.sample(rng)
-        if self._normalise:
-            batch["actions"] = (batch["actions"] - self.offset) / self.scale
+        batch["actions"] = self.actions.to_unit(batch["actions"])
         batch["rewards"] = self.reward_source.rewards(batch).astype(np.float32)
         return batch
 
@@ -147,10 +181,11 @@ class MultiTaskCQL:
         return info
 
     def act(self, observation: Any, task: str) -> np.ndarray:
-        """The deterministic action for `task` (indicator set to `task`)."""
-        obs = condition_on_task(self.domain, np.asarray(observation, np.float32),
-                                self.tasks.index(task))
-        return (self.learner.act(obs) * self.scale + self.offset).astype(np.float32)
+        """The deterministic action for `task` (indicator set to `task` where there is one)."""
+        obs = np.asarray(observation, np.float32)
+        if self.relabel is not None:
+            obs = self.relabel(obs, self.data_tasks.index(task))
+        return self.actions.to_env(self.learner.act(obs))
 
     def state_dict(self) -> dict[str, Any]:
         """Learner, reward source and sharing rule state."""

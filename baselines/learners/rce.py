@@ -16,6 +16,12 @@ The last critic term is the offline adaptation: the data-sharing paper trains RC
 gap (the same sampled actions as `baselines.learners.cql`: N uniform, N ~ pi(s), N ~ pi(s')) on
 the classifier LOGITS f = log(C / (1 - C)) = log w, the quantity RCE treats as a (log) value.
 
+The learner is the conservative actor-critic core of `baselines.learners.cql` (`ActorCritic`):
+the same encoder slot, batched critic ensemble, tanh-Gaussian actor, fused Adam, bfloat16 critic
+path (``cql.critic_matmul_dtype``), optional torch.compile and device handling; only the losses
+are RCE's. Its config nests CQL's (``cql``: networks, optimizer, discount, tau, conservative
+term) and adds RCE's own ``n_step`` and ``entropy_coef``.
+
 Deviations from the reference: no termination handling (door/drawer never terminates; a
 terminated row would still bootstrap); the success-example half and the replay half are weighted
 as in rce_agent.py but averaged over both halves together; networks and sampling reuse the CQL
@@ -24,111 +30,112 @@ learner's batched critic ensemble and tanh-Gaussian actor.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 import torch
 import torch.nn.functional as F
+from gymnasium import spaces
 from torch import Tensor
 
+from baselines.components.networks import ActionScaler
 from baselines.learners.cql import (
     LOG_HALF,
-    CriticEnsemble,
-    TanhGaussianActor,
+    ActorCritic,
     tanh_gaussian_sample,
 )
+from baselines.learners.cql import Config as CQLConfig
+from baselines.learners.multitask import TaskBalancedSampler, agent_tasks, task_relabeler
+
+#: CQL settings the RCE losses do not read: a value other than CQL's default is an error.
+UNUSED_CQL_FIELDS = ("lagrange", "lagrange_threshold", "alpha_prime_lr", "entropy_coef",
+                     "auto_entropy", "target_entropy", "bc_steps")
 
 
 @dataclass(frozen=True)
 class Config:
     """RCE hyperparameters (rce_agent.py defaults, FACTS.md sec. 3, unless noted)."""
 
-    hidden_dims: tuple[int, ...] = (256, 256, 256)
-    """Hidden sizes of actor and classifier critics (as our CQL learner; RCE uses 2x256)."""
-    discount: float = 0.99
-    """gamma (RCE: 0.99)."""
-    critic_lr: float = 3e-4
-    """Classifier learning rate (RCE: 3e-4)."""
-    actor_lr: float = 3e-4
-    """Policy learning rate (RCE: 3e-4)."""
-    num_critics: int = 2
-    """Classifier critics, min for targets and actor (RCE: 2)."""
-    tau: float = 0.005
-    """Target update rate (RCE: 0.005)."""
+    cql: CQLConfig = CQLConfig()
+    """The shared actor-critic settings, whose CQL defaults are RCE's values: gamma 0.99,
+    classifier and policy lr 3e-4, 2 classifier critics (min for targets and actor), tau 0.005
+    (RCE); hidden 3x256 (as our CQL learner; RCE uses 2x256); weight of the conservative gap on
+    the logits ``cql_alpha`` 0.1 (CQL alpha of App. B.2, example-based paper; applying it to RCE is
+    the data-sharing paper's offline adaptation, Sec. 5), 16 sampled actions per source (App.
+    B.2), temperature 1 (CQL repo); log std clamps -20, 2 (rlkit). RCE has a fixed entropy
+    coefficient of its own, so the CQL-only fields `UNUSED_CQL_FIELDS` must keep their
+    defaults."""
     n_step: int = 10
     """n of the n-step target (RCE: n = 10)."""
     entropy_coef: float = 1e-4
     """Fixed entropy coefficient of the actor loss (RCE: 1e-4 log pi)."""
-    cql_alpha: float = 0.1
-    """Weight of the conservative gap on the logits (CQL alpha of App. B.2, example-based paper;
-    applying it to RCE is the data-sharing paper's offline adaptation, Sec. 5)."""
-    num_samples: int = 16
-    """Sampled actions per source in the logsumexp (App. B.2: 16)."""
-    temperature: float = 1.0
-    """Logsumexp temperature (CQL repo default)."""
-    log_std_min: float = -20.0
-    """Lower clamp of the actor's log std (rlkit)."""
-    log_std_max: float = 2.0
-    """Upper clamp of the actor's log std (rlkit)."""
 
 
-class RCE:
+class RCE(ActorCritic):
     """Offline RCE learner: ``update(batch) -> dict[str, float]``, ``act``, state dicts.
 
     Args:
-        obs_dim: Observation size (task one-hot included).
+        observation_space: The env's observation space, read through ``config.cql.encoder``
+            (an int d stands for a flat state Box of d dims, task one-hot included).
         act_dim: Action size; actions live in [-1, 1]^act_dim.
         config: Hyperparameters.
         seed: Seeds parameter init and every sample the learner draws.
+        device: torch device of parameters and batches.
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, config: Config = Config(), seed: int = 0):
-        self.config, self.obs_dim, self.act_dim = config, obs_dim, act_dim
-        c = config
-        g = torch.Generator().manual_seed(seed)
-        self.critic = CriticEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics, g)
-        self.target_critic = CriticEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics)
-        self.target_critic.load_state_dict(self.critic.state_dict())
-        self.target_critic.requires_grad_(False)
-        self.actor = TanhGaussianActor(obs_dim, act_dim, c.hidden_dims, c.log_std_min,
-                                       c.log_std_max, g)
-        self.optimizer = torch.optim.Adam(
-            [{"params": list(self.critic.parameters()), "lr": c.critic_lr},
-             {"params": list(self.actor.parameters()), "lr": c.actor_lr}],
-            foreach=True)
-        self._online = list(self.critic.parameters())
-        self._target = list(self.target_critic.parameters())
-        self._generator = torch.Generator().manual_seed(seed + 1)
-        self.steps = 0
+    def __init__(self, observation_space: spaces.Space | int, act_dim: int,
+                 config: Config = Config(), seed: int = 0, device: str | torch.device = "cpu"):
+        default = CQLConfig()
+        changed = [f.name for f in fields(CQLConfig) if f.name in UNUSED_CQL_FIELDS
+                   and getattr(config.cql, f.name) != getattr(default, f.name)]
+        if changed:
+            raise ValueError(f"RCE does not use cql.{changed} (its entropy coefficient is "
+                             "rce.entropy_coef, fixed); leave them at their defaults")
+        super().__init__(observation_space, act_dim, config.cql, seed, device, config=config)
 
-    def losses(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict[str, Tensor]]:
-        """Classifier + conservative + actor loss from the pre-step parameters."""
-        c = self.config
-        obs, actions = batch["observations"], batch["actions"]
-        next_obs, future_obs = batch["next_observations"], batch["future_observations"]
-        success = batch["success_observations"]
-        b, s, n, a, g = obs.shape[0], success.shape[0], c.num_samples, self.act_dim, self._generator
+    def sample_noise(self, batch_size: int, num_success: int) -> dict[str, Tensor]:
+        """Every random number one update needs, so losses are a pure function of (batch, noise).
+
+        ``target_eps`` (2B + S, |A|): pi at s', s_{t+n} and the success examples; ``obs_eps`` and
+        ``next_obs_eps`` (B, N, |A|): the conservative term's pi(s) and pi(s') samples;
+        ``uniform`` (B, N, |A|): its uniform actions; ``actor_eps`` (B, |A|): the actor loss's.
+        """
+        b, n, a, g = batch_size, self.settings.num_samples, self.act_dim, self._generator
+        noise = {  # drawn in this order (the stream of every earlier version of this learner)
+            "target_eps": torch.randn(2 * b + num_success, a, generator=g),
+            "obs_eps": torch.randn(b, n, a, generator=g),
+            "next_obs_eps": torch.randn(b, n, a, generator=g),
+            "uniform": torch.rand(b, n, a, generator=g) * 2.0 - 1.0,
+            "actor_eps": torch.randn(b, a, generator=g),
+        }
+        return {k: v.to(self.device, non_blocking=True) for k, v in noise.items()}
+
+    def losses(self, obs: Tensor, actions: Tensor, next_obs: Tensor, future_obs: Tensor,
+               success: Tensor, noise: dict[str, Tensor]) -> tuple[Tensor, dict[str, Tensor]]:
+        """Classifier + conservative + actor loss from the pre-step parameters (features in)."""
+        c, rce = self.settings, self.config
+        b, n, a = obs.shape[0], c.num_samples, self.act_dim
+        s = success.shape[0]
         gamma = c.discount
 
         pi_obs = self.actor(obs)
         with torch.no_grad():
             states = torch.cat([next_obs, future_obs, success])
             mean, log_std = self.actor(states)
-            eps = torch.randn(states.shape[0], a, generator=g)
-            a_tgt, _ = tanh_gaussian_sample(mean, log_std, eps)
+            a_tgt, _ = tanh_gaussian_sample(mean, log_std, noise["target_eps"])
             c_tgt = torch.sigmoid(self.target_critic(states[: 2 * b], a_tgt[: 2 * b, None]))
             c_tgt = c_tgt.amin(0).squeeze(-1)  # (2B,)
-            c_next = (c_tgt[:b] + gamma ** c.n_step * c_tgt[b:]) / 2.0
+            c_next = (c_tgt[:b] + gamma ** rce.n_step * c_tgt[b:]) / 2.0
             w = c_next / (1.0 - c_next).clamp_min(1e-6)
             y = gamma * w / (gamma * w + 1.0)
             a_success = a_tgt[2 * b:]
             # Conservative term's sampled actions: uniform, pi(s), pi(s').
             m0, s0 = (x.detach().unsqueeze(1) for x in pi_obs)
-            a_pi, logp_pi = tanh_gaussian_sample(m0, s0, torch.randn(b, n, a, generator=g))
+            a_pi, logp_pi = tanh_gaussian_sample(m0, s0, noise["obs_eps"])
             m1, s1 = mean[:b].unsqueeze(1), log_std[:b].unsqueeze(1)
-            a_pn, logp_pn = tanh_gaussian_sample(m1, s1, torch.randn(b, n, a, generator=g))
-            uniform = torch.rand(b, n, a, generator=g) * 2.0 - 1.0
+            a_pn, logp_pn = tanh_gaussian_sample(m1, s1, noise["next_obs_eps"])
+            uniform = noise["uniform"]
             log_q = torch.cat([logp_pi.new_full((b, n), a * LOG_HALF), logp_pi, logp_pn], dim=1)
 
         sampled = torch.cat([actions.unsqueeze(1), uniform, a_pi, a_pn], dim=1)
@@ -144,9 +151,9 @@ class RCE:
         gap = (t * torch.logsumexp((f[..., 1:] - log_q) / t, dim=-1) - f_data).mean(-1)  # (E,)
         critic_loss = (classifier + c.cql_alpha * gap).sum()
 
-        a_new, logp = tanh_gaussian_sample(*pi_obs, torch.randn(b, a, generator=g))
+        a_new, logp = tanh_gaussian_sample(*pi_obs, noise["actor_eps"])
         c_new = torch.sigmoid(self.critic(obs, a_new.unsqueeze(1), detach=True)).amin(0)
-        actor_loss = (c.entropy_coef * logp - c_new.squeeze(-1)).mean()
+        actor_loss = (rce.entropy_coef * logp - c_new.squeeze(-1)).mean()
         info = {
             "critic/loss": critic_loss.detach(),
             "critic/classifier_loss": classifier.mean().detach(),
@@ -164,44 +171,15 @@ class RCE:
 
         Args:
             batch: ``observations, actions, next_observations, future_observations`` (B, .) and
-                ``success_observations`` (S, ds), all float32 tensors.
+                ``success_observations`` (S, ...), float32 tensors; observations go through the
+                encoder.
         """
-        loss, info = self.losses(batch)
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        self.optimizer.step()
-        with torch.no_grad():
-            torch._foreach_lerp_(self._target, self._online, self.config.tau)
-        self.steps += 1
-        values = torch.stack([v.float() for v in info.values()]).tolist()
-        return dict(zip(info, values, strict=True))
-
-    @torch.no_grad()
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """Deterministic action(s) tanh(mean) in [-1, 1] for obs (ds,) or (n, ds)."""
-        x = torch.as_tensor(np.asarray(obs, dtype=np.float32))
-        single = x.ndim == 1
-        action = torch.tanh(self.actor(x.reshape(-1, self.obs_dim))[0]).numpy()
-        return action[0] if single else action
-
-    def state_dict(self) -> dict[str, Any]:
-        """Networks, optimizer, RNG and step."""
-        return {"config": asdict(self.config), "critic": self.critic.state_dict(),
-                "target_critic": self.target_critic.state_dict(), "actor": self.actor.state_dict(),
-                "optimizer": self.optimizer.state_dict(), "generator": self._generator.get_state(),
-                "steps": self.steps}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore `state_dict` (the config must match)."""
-        saved = {k: tuple(v) if isinstance(v, list) else v for k, v in state["config"].items()}
-        if saved != asdict(self.config):
-            raise ValueError(f"config mismatch: saved {saved}, learner {asdict(self.config)}")
-        self.critic.load_state_dict(state["critic"])
-        self.target_critic.load_state_dict(state["target_critic"])
-        self.actor.load_state_dict(state["actor"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        self._generator.set_state(state["generator"])
-        self.steps = int(state["steps"])
+        obs = self.encode(batch["observations"])
+        success = self.encode(batch["success_observations"])
+        noise = self.sample_noise(obs.shape[0], success.shape[0])
+        return self.step(obs, torch.as_tensor(batch["actions"], device=self.device),
+                         self.encode(batch["next_observations"]),
+                         self.encode(batch["future_observations"]), success, noise)
 
 
 def future_rows(episode_ids: np.ndarray, n_step: int) -> np.ndarray:
@@ -224,7 +202,8 @@ class MultiTaskRCE:
     Replay rows come from `TaskBalancedSampler` (each task's block: own rows, then other tasks'
     rows relabeled to it; RCE reads no reward of them). Success examples of task i are the next
     observations of task i's own reward-1 rows (the data-sharing paper's adaptation, Sec. 5),
-    conditioned on i; each batch has ``batch_size // K`` of them per task.
+    conditioned on i; each batch has ``batch_size // K`` of them per task. A single-task run
+    (``spec.task`` set) is K = 1; without a task indicator nothing is relabeled.
 
     Args:
         spec: The runner's spec (view ``labeled``: only the reward-1 rows are used).
@@ -234,23 +213,23 @@ class MultiTaskRCE:
     """
 
     def __init__(self, spec: Any, config: Config, batch_size: int, shared_fraction: float):
-        from baselines.learners.multitask import TaskBalancedSampler
-        from benchmark.tasks import condition_on_task, domain_of
-
-        if len(getattr(spec.observation_space, "shape", None) or ()) != 1:
-            raise NotImplementedError("state observations only (no image encoder yet)")
+        # The learner first: a config its encoder cannot serve fails before any data work.
+        self.learner = RCE(spec.observation_space, spec.action_space.shape[0], config,
+                           seed=spec.seed)
         data = spec.data
         if data.rewards is None or data.rewards.ndim != 1:
             raise ValueError("RCE reads success examples from the 'labeled' view")
-        self._condition = condition_on_task
-        self.tasks, self.domain = tuple(spec.tasks), domain_of(spec.suite)
-        k = len(self.tasks)
+        self.tasks = agent_tasks(spec)
+        targets = [data.tasks.index(t) for t in self.tasks]
+        self.relabel = task_relabeler(spec.suite, len(self.tasks))
         self.data = data
-        self.sampler = TaskBalancedSampler(data, self.domain, k, batch_size, shared_fraction)
+        self.sampler = TaskBalancedSampler(data, targets, batch_size, shared_fraction,
+                                           self.relabel)
         self.future = future_rows(data.episode_ids, config.n_step)
         hit = data.rewards >= 1.0
-        self.success = [np.flatnonzero(hit & (data.task_ids == t)) for t in range(k)]
-        empty = [self.tasks[t] for t in range(k) if not len(self.success[t])]
+        self.success = [np.flatnonzero(hit & (data.task_ids == t)) for t in targets]
+        empty = [task for task, rows in zip(self.tasks, self.success, strict=True)
+                 if not len(rows)]
         if empty:
             raise ValueError(f"no reward-1 rows (success examples) for tasks {empty}")
         # Flat pool of success rows grouped by task, sampled like the sampler's own rows.
@@ -258,23 +237,22 @@ class MultiTaskRCE:
         self.success_sizes = np.array([len(x) for x in self.success])
         self.success_starts = np.r_[0, np.cumsum(self.success_sizes)[:-1]]
         self.per_task = self.sampler.per_task
-        low = np.asarray(spec.action_space.low, np.float32)
-        high = np.asarray(spec.action_space.high, np.float32)
-        self.scale, self.offset = (high - low) / 2, (high + low) / 2
-        self.learner = RCE(spec.observation_space.shape[0], spec.action_space.shape[0], config,
-                           seed=spec.seed)
+        self.success_target = np.repeat(targets, self.per_task)
+        self.actions = ActionScaler(spec.action_space)
 
     def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """Relabeled replay rows with s_{t+n}, and per-task success examples."""
         batch = self.sampler.sample(rng)
-        batch["actions"] = (batch["actions"] - self.offset) / self.scale
-        batch["future_observations"] = self._condition(
-            self.domain, self.data.next_observations[self.future[batch["rows"]]], batch["target"])
+        batch["actions"] = self.actions.to_unit(batch["actions"])
+        future = self.data.next_observations[self.future[batch["rows"]]]
         u = rng.random((len(self.tasks), self.per_task))
         pos = self.success_starts[:, None] + np.floor(u * self.success_sizes[:, None]).astype(int)
-        targets = np.repeat(np.arange(len(self.tasks)), self.per_task)
-        batch["success_observations"] = self._condition(
-            self.domain, self.data.next_observations[self.success_pool[pos.reshape(-1)]], targets)
+        success = self.data.next_observations[self.success_pool[pos.reshape(-1)]]
+        if self.relabel is not None:
+            future = self.relabel(future, batch["target"])
+            success = self.relabel(success, self.success_target)
+        batch["future_observations"] = future
+        batch["success_observations"] = success
         return batch
 
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
@@ -285,10 +263,11 @@ class MultiTaskRCE:
                                     for k in keys})
 
     def act(self, observation: Any, task: str) -> np.ndarray:
-        """The deterministic action for `task`."""
-        obs = self._condition(self.domain, np.asarray(observation, np.float32),
-                              self.tasks.index(task))
-        return (self.learner.act(obs) * self.scale + self.offset).astype(np.float32)
+        """The deterministic action for `task` (indicator set to `task` where there is one)."""
+        obs = np.asarray(observation, np.float32)
+        if self.relabel is not None:
+            obs = self.relabel(obs, self.data.tasks.index(task))
+        return self.actions.to_env(self.learner.act(obs))
 
     def state_dict(self) -> dict[str, Any]:
         """The learner's state."""

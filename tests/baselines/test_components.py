@@ -1,6 +1,7 @@
 """Reward sources, sharing rules, the task-balanced sampler and condition_on_task."""
 
-from types import SimpleNamespace
+import dataclasses
+import functools
 
 import numpy as np
 import pytest
@@ -10,6 +11,9 @@ from baselines.components import rewards, sharing
 from baselines.learners.multitask import TaskBalancedSampler
 from baselines.learners.rce import future_rows
 from benchmark import tasks as T
+from benchmark.data import Transitions
+
+RELABEL = functools.partial(T.condition_on_task, "toy3")
 
 
 @pytest.fixture(autouse=True)
@@ -27,11 +31,13 @@ def _data(k=3, sizes=(50, 7, 30), seed=0, oracle=False):
     nxt = np.concatenate([rng.normal(size=(n, 2)), np.eye(k)[ids]], 1).astype(np.float32)
     true = (rng.random((n, k)) < 0.3).astype(np.float32)
     own = true[np.arange(n), ids]
-    return SimpleNamespace(
-        tasks=tuple(f"t{i}" for i in range(k)), observations=obs, next_observations=nxt,
-        actions=rng.uniform(-1, 1, (n, 2)).astype(np.float32), terminated=np.zeros(n, bool),
-        task_ids=ids.astype(np.int64), episode_ids=np.arange(n) // 5,
-        rewards=true if oracle else own, reward_mask=np.ones(n, bool))
+    return Transitions(
+        dataset_id="test/toy3-v0", view="oracle" if oracle else "labeled",
+        tasks=tuple(f"t{i}" for i in range(k)), observations=obs,
+        actions=rng.uniform(-1, 1, (n, 2)).astype(np.float32), next_observations=nxt,
+        terminated=np.zeros(n, bool), truncated=np.zeros(n, bool), task_ids=ids.astype(np.int64),
+        episode_ids=np.arange(n) // 5, rewards=true if oracle else own,
+        reward_mask=np.ones(n, bool))
 
 
 # ------------------------------------------------------------------------- condition_on_task
@@ -85,7 +91,7 @@ def test_indicator_matches_the_toy_env():
 
 def test_sampler_blocks_are_balanced_relabeled_and_own_first():
     data = _data()
-    s = TaskBalancedSampler(data, "toy3", 3, 60, 0.5)
+    s = TaskBalancedSampler(data, range(3), 60, 0.5, RELABEL)
     b = s.sample(np.random.default_rng(0))
     assert len(b["rows"]) == 60
     np.testing.assert_array_equal(b["target"], np.repeat([0, 1, 2], 20))
@@ -106,7 +112,7 @@ def test_sampler_blocks_are_balanced_relabeled_and_own_first():
 
 
 def test_no_sharing_sampler_has_only_own_rows():
-    s = TaskBalancedSampler(_data(), "toy3", 3, 30, 0.0)
+    s = TaskBalancedSampler(_data(), range(3), 30, 0.0, RELABEL)
     assert s.sample(np.random.default_rng(1))["own"].all()
 
 
@@ -114,13 +120,14 @@ def test_no_sharing_sampler_has_only_own_rows():
 
 
 def _batch(data, fraction=0.5, seed=0):
-    return TaskBalancedSampler(data, "toy3", 3, 60, fraction).sample(np.random.default_rng(seed))
+    sampler = TaskBalancedSampler(data, range(3), 60, fraction, RELABEL)
+    return sampler.sample(np.random.default_rng(seed))
 
 
 def test_zero_shared_rewards_shared_rows_zero_and_keeps_own_labels():
     data = _data()
     src = rewards.ZeroShared()
-    src.setup(data, "toy3", 0)
+    src.setup(data, RELABEL, 0)
     for seed in range(20):
         b = _batch(data, seed=seed)
         r = src.rewards(b)
@@ -131,7 +138,7 @@ def test_zero_shared_rewards_shared_rows_zero_and_keeps_own_labels():
 def test_own_rewards_refuse_shared_rows():
     data = _data()
     src = rewards.OwnRewards()
-    src.setup(data, "toy3", 0)
+    src.setup(data, RELABEL, 0)
     b = _batch(data, 0.0)
     np.testing.assert_array_equal(src.rewards(b), data.rewards[b["rows"]])
     with pytest.raises(ValueError, match="shared"):
@@ -141,11 +148,11 @@ def test_own_rewards_refuse_shared_rows():
 def test_true_rewards_use_the_target_tasks_column():
     data = _data(oracle=True)
     src = rewards.TrueRewards()
-    src.setup(data, "toy3", 0)
+    src.setup(data, RELABEL, 0)
     b = _batch(data)
     np.testing.assert_array_equal(src.rewards(b), data.rewards[b["rows"], b["target"]])
     with pytest.raises(ValueError, match="oracle"):
-        src.setup(_data(), "toy3", 0)
+        src.setup(_data(), RELABEL, 0)
     assert src.view == "oracle" and rewards.ZeroShared.view == "labeled"
 
 
@@ -155,10 +162,11 @@ def test_learned_classifier_learns_a_separable_reward(kind):
     data = _data(sizes=(200, 200, 200))
     # reward of task t := next x > 0 for t even, next x < 0 for t odd (own labels only)
     x = data.next_observations[:, 0]
-    data.rewards = np.where(data.task_ids % 2 == 0, x > 0, x < 0).astype(np.float32)
+    data = dataclasses.replace(
+        data, rewards=np.where(data.task_ids % 2 == 0, x > 0, x < 0).astype(np.float32))
     fast = rewards.ClassifierConfig(steps=200, lr=3e-3, batch_size=96, hidden_dims=(64, 64))
     src = rewards.LearnedClassifier(kind, relabel_own=kind == "success", config=fast)
-    src.setup(data, "toy3", 0)
+    src.setup(data, RELABEL, 0)
     assert np.isfinite(src.losses).all() and src.losses[-1] < src.losses[0]
     b = _batch(data)
     r = src.rewards(b)
@@ -172,7 +180,7 @@ def test_learned_classifier_learns_a_separable_reward(kind):
     other = rewards.LearnedClassifier(kind, relabel_own=kind == "success",
                                       config=rewards.ClassifierConfig(steps=1, batch_size=96,
                                                                      hidden_dims=(64, 64)))
-    other.setup(data, "toy3", 1)
+    other.setup(data, RELABEL, 1)
     other.load_state_dict(state)
     np.testing.assert_array_equal(other.rewards(b), r)
 
@@ -227,3 +235,28 @@ def test_future_rows_stay_in_the_episode():
     ep = np.array([0, 0, 0, 0, 1, 1, 2, 2, 2, 2, 2])
     np.testing.assert_array_equal(future_rows(ep, 3), [2, 3, 3, 3, 5, 5, 8, 9, 10, 10, 10])
     np.testing.assert_array_equal(future_rows(ep, 1), np.arange(11))
+
+
+def test_single_task_sampler_without_indicator_takes_the_rows_as_they_are():
+    data = _data()
+    s = TaskBalancedSampler(data, [1], 16, 0.0, None)
+    b = s.sample(np.random.default_rng(0))
+    assert (b["target"] == 1).all() and b["own"].all()
+    assert (data.task_ids[b["rows"]] == 1).all()
+    gathered = data.gather(b["rows"])
+    for key in ("observations", "next_observations", "actions"):
+        np.testing.assert_array_equal(b[key], gathered[key])  # nothing relabeled
+    shared = TaskBalancedSampler(data, [1], 16, 0.5, None).sample(np.random.default_rng(1))
+    assert shared["own"][:8].all() and not shared["own"][8:].any()
+    np.testing.assert_array_equal(shared["observations"], data.observations[shared["rows"]])
+
+
+def test_sampler_batches_are_the_datasets_own_gather():
+    data = _data()
+    b = TaskBalancedSampler(data, range(3), 30, 0.5, RELABEL).sample(np.random.default_rng(2))
+    g = data.gather(b["rows"])
+    np.testing.assert_array_equal(b["actions"], g["actions"])
+    np.testing.assert_array_equal(b["task_ids"], g["task_ids"])
+    np.testing.assert_array_equal(b["terminated"], g["terminated"].astype(np.float32))
+    np.testing.assert_array_equal(b["observations"], RELABEL(g["observations"], b["target"]))
+    assert "rewards" not in b  # the training reward is the reward source's, not the view's

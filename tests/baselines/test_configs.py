@@ -33,8 +33,10 @@ def test_cpu_doordrawer_shrinks_every_cql_method_alike():
         assert cfg.cql.hidden_dims == (256, 256)  # a tuple, as the default
         assert cfg.cql.critic_matmul_dtype == "bfloat16"
         assert cfg.cql.discount == 0.99  # untouched fields keep the paper's value
-    rce = resolve(load_method("rce"), "doordrawer", "cpu")
-    assert (rce.rce.num_samples, rce.rce.hidden_dims) == (4, (256, 256))
+    rce = resolve(load_method("rce"), "doordrawer", "cpu").rce.cql
+    assert (rce.num_samples, rce.hidden_dims) == (4, (256, 256))
+    # [all.cql] reaches top-level `cql` fields only: RCE keeps float32 critics, fixed entropy
+    assert rce.critic_matmul_dtype == "float32" and not rce.auto_entropy
 
 
 def test_profile_without_a_file_gets_paper_defaults_and_hash_differs():

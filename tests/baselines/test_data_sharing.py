@@ -26,8 +26,11 @@ def small(config):
     """Shrink networks and batches so hundreds of updates take seconds (behaviour unchanged)."""
     changes = {"batch_size": 32}
     for name, value in vars(config).items():
-        if name in ("cql", "rce"):
+        if name == "cql":
             changes[name] = dataclasses.replace(value, hidden_dims=(32, 32), num_samples=4)
+        if name == "rce":
+            changes[name] = dataclasses.replace(value, cql=dataclasses.replace(
+                value.cql, hidden_dims=(32, 32), num_samples=4))
         if name == "classifier":
             changes[name] = ClassifierConfig(steps=50, batch_size=32, hidden_dims=(32,))
     return dataclasses.replace(config, **changes)
@@ -77,14 +80,16 @@ def test_config_defaults_are_the_papers():
     for name in FAMILY:
         c = load_method(name).build_config()
         assert c.batch_size == 256  # App. B.2
-        learner = getattr(c, "cql", None) or c.rce
+        learner = c.cql if hasattr(c, "cql") else c.rce.cql
         assert learner.discount == 0.99 and learner.critic_lr == 3e-4 == learner.actor_lr
-        if hasattr(c, "cql"):
-            assert c.cql.cql_alpha == 0.1 and c.cql.num_samples == 16
+        assert learner.cql_alpha == 0.1 and learner.num_samples == 16
+        assert (learner.num_critics, learner.tau, learner.temperature) == (2, 0.005, 1.0)
         if hasattr(c, "classifier"):
             assert (c.classifier.steps, c.classifier.lr, c.classifier.batch_size) == (
                 1000, 3e-4, 256)
-    assert load_method("rce").build_config().rce.n_step == 10
+    rce = load_method("rce").build_config().rce
+    assert (rce.n_step, rce.entropy_coef, rce.cql.hidden_dims) == (10, 1e-4, (256, 256, 256))
+    assert (rce.cql.log_std_min, rce.cql.log_std_max) == (-20.0, 2.0)
 
 
 @pytest.mark.parametrize("name", FAMILY)
