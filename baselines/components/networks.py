@@ -13,6 +13,7 @@ from typing import TypeVar
 import numpy as np
 import torch
 import torch.nn.functional as F
+from gymnasium import spaces
 from torch import Tensor, nn
 
 ArrayOrTensor = TypeVar("ArrayOrTensor", np.ndarray, Tensor)
@@ -60,12 +61,12 @@ class ActionScaler:
     door/drawer and multimodal it is the identity, and `to_unit` then returns its input unchanged.
 
     Args:
-        action_space: A bounded gymnasium Box (anything with ``low`` and ``high``).
+        action_space: A bounded Box.
     """
 
-    def __init__(self, action_space: object):
-        low = np.asarray(action_space.low, np.float32)  # type: ignore[attr-defined]
-        high = np.asarray(action_space.high, np.float32)  # type: ignore[attr-defined]
+    def __init__(self, action_space: spaces.Box):
+        low = np.asarray(action_space.low, np.float32)
+        high = np.asarray(action_space.high, np.float32)
         if not (np.isfinite(low).all() and np.isfinite(high).all()):
             raise ValueError("tanh policies need a bounded action Box (finite low and high)")
         self.scale, self.offset = (high - low) / 2, (high + low) / 2

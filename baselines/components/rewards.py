@@ -26,7 +26,8 @@ import torch.nn.functional as F
 from baselines.components.networks import MLP, mlp
 
 Relabel = Callable[[np.ndarray, "int | np.ndarray"], np.ndarray]
-"""``relabel(obs, task_id)``: obs with its task indicator set (`baselines.learners.multitask`)."""
+"""``relabel(obs (..., d), task_id) -> obs`` with the task indicator set to `task_id` (dataset
+task ids, one or one per row); `baselines.learners.multitask.task_relabeler` makes it."""
 
 
 class RewardSource(Protocol):

@@ -1,5 +1,5 @@
 """Offline RL learners shared by the baselines."""
 
-from baselines.learners.cql import CQL, Config
+from baselines.learners.cql import CQL, ActorCritic, Config
 
-__all__ = ["CQL", "Config"]
+__all__ = ["CQL", "ActorCritic", "Config"]

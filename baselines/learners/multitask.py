@@ -24,23 +24,19 @@ the rows' fields come from the dataset's own `Transitions.gather`.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import torch
 
 from baselines.components.networks import ActionScaler
-from baselines.components.rewards import RewardSource
+from baselines.components.rewards import Relabel, RewardSource
 from baselines.components.sharing import SharingRule
 from baselines.learners.cql import CQL
 from baselines.learners.cql import Config as CQLConfig
 from benchmark.agent import AgentSpec
 from benchmark.tasks import TASK_INDICATORS, condition_on_task, domain_of
-
-Relabel = Callable[[np.ndarray, "int | np.ndarray"], np.ndarray]
-"""``relabel(obs (..., d), task_id) -> obs`` with the task indicator set to `task_id` (dataset
-task ids, one or one per row)."""
 
 
 def agent_tasks(spec: AgentSpec) -> tuple[str, ...]:
