@@ -41,6 +41,7 @@ more threads (bigger matmuls, fewer parallel regions), and bfloat16 activations 
 
 from __future__ import annotations
 
+import abc
 import math
 import warnings
 from collections.abc import Sequence
@@ -221,10 +222,10 @@ def state_space(obs_dim: int) -> spaces.Box:
     return spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
 
 
-class ActorCritic:
+class ActorCritic(abc.ABC):
     """The conservative actor-critic core CQL and RCE share: networks, optimizer, targets, RNG.
 
-    Builds the encoder (``config.encoder`` for `observation_space`), the critic ensemble and its
+    Builds the encoder (``settings.encoder`` for `observation_space`), the critic ensemble and its
     target, the tanh-Gaussian actor, one fused Adam over critic (+ encoder), actor and any
     ``extra_groups``, and the learner's own generators; provides the step (one backward of the
     summed loss, Adam, Polyak target update), optional torch.compile of ``losses``, ``act``,
@@ -235,13 +236,13 @@ class ActorCritic:
         act_dim: Action size; actions live in [-1, 1]^act_dim.
         settings: The shared settings, kept as ``self.settings`` (CQL's `Config`; a learner
             whose config nests it passes ``config.cql``).
-        config: The learner's own config, kept as ``self.config``, saved in the state dict and
-            checked on load (default: `settings`).
         seed: Seeds parameter init (generator ``seed``) and every sample the learner draws
             (``seed + 1`` for updates, ``seed + 2`` for sampled actions in ``act``).
         device: torch device of parameters and batches.
         extra_groups: Further optimizer parameter groups (e.g. CQL's log alpha), after the
             critic's and the actor's.
+        config: The learner's own config, kept as ``self.config``, saved in the state dict and
+            checked on load (default: `settings`).
     """
 
     def __init__(self, observation_space: spaces.Space | int, act_dim: int, settings: Config,
@@ -286,9 +287,9 @@ class ActorCritic:
             except Exception as err:  # pragma: no cover - depends on the installation
                 warnings.warn(f"torch.compile unavailable ({err!r}); using eager", stacklevel=2)
 
+    @abc.abstractmethod
     def losses(self, *args: Any) -> tuple[Tensor, dict[str, Tensor]]:
         """The learner's summed loss and its info, from the pre-step parameters."""
-        raise NotImplementedError
 
     def encode(self, obs: Tensor) -> Tensor:
         """Features of observations (B, *shape) -> (B, obs_dim)."""
