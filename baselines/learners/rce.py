@@ -25,8 +25,8 @@ term) and adds RCE's own ``n_step`` and ``entropy_coef``.
 Deviations from the reference: no termination handling (door/drawer never terminates; a
 terminated row would still bootstrap); the success-example half and the replay half are weighted
 as in rce_agent.py but averaged over both halves together; the networks are the CQL learner's
-(batched critic ensemble, tanh-Gaussian actor, rlkit-style init); Adam is fused where torch has it
-(the reference: separate Adams, which update the same way per element).
+(batched critic ensemble, tanh-Gaussian actor, nn.Linear-default init); one Adam, fused where
+torch has it (the reference: separate Adams, which update the same way per element).
 """
 
 from __future__ import annotations
