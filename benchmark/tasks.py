@@ -17,7 +17,10 @@ import numpy as np
 from benchmark import envs, protocol
 from benchmark.envs import TaskIndicator
 
-__all__ = ["TaskIndicator", "condition_on_task", "domain_of", "task_indicator", "task_of"]
+__all__ = [
+    "TaskIndicator", "condition_on_task", "domain_of", "has_task_indicator", "task_indicator",
+    "task_of",
+]
 
 
 def domain_of(suite: str) -> str:
@@ -30,6 +33,11 @@ def domain_of(suite: str) -> str:
     if suite not in known:
         raise KeyError(f"unknown suite {suite!r}; suites {sorted(known)}")
     return known[suite].domain
+
+
+def has_task_indicator(domain: str) -> bool:
+    """Whether `domain`'s observations carry a task indicator (False: one agent per task)."""
+    return envs.get(domain).task_indicator is not None
 
 
 def task_indicator(domain: str) -> TaskIndicator:

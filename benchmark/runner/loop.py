@@ -12,6 +12,7 @@ from __future__ import annotations
 import datetime as dt
 import os
 import random
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -84,6 +85,28 @@ def _save_checkpoint(path: Path, state: dict[str, Any]) -> None:
     os.replace(tmp, path)
 
 
+def _read_checkpoint(path: Path) -> dict[str, Any] | None:
+    """The run's checkpoint, or None when there is none or it cannot be read (then set aside)."""
+    if not path.exists():
+        return None
+    try:
+        state = torch.load(path, weights_only=False)
+    except Exception as err:  # truncated or corrupt file
+        _set_aside(path, f"cannot be read ({type(err).__name__}: {err})")
+        return None
+    if not isinstance(state, dict):
+        _set_aside(path, f"holds a {type(state).__name__}, not a checkpoint")
+        return None
+    return state
+
+
+def _set_aside(path: Path, why: str) -> None:
+    """Rename a checkpoint the run cannot use to ``<name>.unusable``, saying so on stderr."""
+    aside = path.with_name(path.name + ".unusable")
+    os.replace(path, aside)
+    print(f"{path}: {why}; moved to {aside.name}, the run starts over", file=sys.stderr)
+
+
 def _seed_all(seed: int) -> np.random.Generator:
     random.seed(seed)
     torch.manual_seed(seed)
@@ -115,26 +138,34 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     env = make_env(protocol, spec.task)
     tasks = list(protocol.tasks) if protocol.multitask else [spec.task]
 
-    rng = _seed_all(spec.seed)
-    env.action_space.seed(spec.seed)
-    agent = method(config, AgentSpec(
-        suite=spec.suite, tasks=protocol.tasks, task=spec.task,
-        observation_space=env.observation_space, action_space=env.action_space,
-        data=data, success_examples=examples, seed=spec.seed,
-    ))
+    def fresh() -> tuple[np.random.Generator, Any]:
+        rng = _seed_all(spec.seed)
+        env.action_space.seed(spec.seed)
+        return rng, method(config, AgentSpec(
+            suite=spec.suite, tasks=protocol.tasks, task=spec.task,
+            observation_space=env.observation_space, action_space=env.action_space,
+            data=data, success_examples=examples, seed=spec.seed,
+        ))
+
+    rng, agent = fresh()
     step, records, elapsed = 0, [], 0.0
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
-    state = torch.load(ckpt_path, weights_only=False) if ckpt_path.exists() else None
+    state = _read_checkpoint(ckpt_path)
     if state is not None and (state.get("protocol_hash"), state.get("config_hash")) != (
             protocol.hash, config_hash(config)):
         state = None  # made under another protocol or config: start over, never mix
     if state is not None:
-        agent.load_state_dict(state["agent"])
-        rng.bit_generator.state = state["np_rng"]
-        torch.set_rng_state(state["torch_rng"])
-        random.setstate(state["py_random"])
-        step, elapsed, started = state["step"], state["wall_time_s"], state["started_at"]
-        records = [CheckpointRecord.model_validate(r) for r in state["records"]]
+        try:
+            agent.load_state_dict(state["agent"])
+            rng.bit_generator.state = state["np_rng"]
+            torch.set_rng_state(state["torch_rng"])
+            random.setstate(state["py_random"])
+            step, elapsed, started = state["step"], state["wall_time_s"], state["started_at"]
+            records = [CheckpointRecord.model_validate(r) for r in state["records"]]
+        except Exception as err:  # a checkpoint this code cannot restore: keep it, start over
+            _set_aside(ckpt_path, f"cannot be restored ({type(err).__name__}: {err})")
+            rng, agent = fresh()
+            step, records, elapsed = 0, [], 0.0
 
     t0 = time.perf_counter() - elapsed
     for target in protocol.checkpoint_steps:

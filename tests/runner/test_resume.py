@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 import torch
 
 from benchmark.results import load_result
@@ -68,3 +69,28 @@ def test_checkpoint_of_another_protocol_or_config_is_not_resumed(tmp_path):
     torch.save({"protocol_hash": "0" * 16, "config_hash": "0" * 16, "step": 30}, ckpt)
     again = load_result(run(spec, tmp_path / "again", work, threads=1))
     assert _strip(again) == _strip(fresh)
+
+
+@pytest.mark.parametrize("damage", ["truncated", "foreign", "unrestorable"])
+def test_a_checkpoint_that_cannot_be_used_is_set_aside_and_the_run_starts_over(
+        tmp_path, damage, capsys):
+    from benchmark.agent import config_hash, load_method, run_config
+    from benchmark.protocol import get
+
+    (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[3])
+    fresh = load_result(run(spec, tmp_path / "fresh", tmp_path / "w0", threads=1))
+    work = tmp_path / "work"
+    ckpt = spec.result_path(work).with_suffix(".pt")
+    ckpt.parent.mkdir(parents=True)
+    if damage == "truncated":
+        ckpt.write_bytes(b"PK\x03\x04 not a whole torch file")
+    elif damage == "foreign":
+        torch.save([1, 2, 3], ckpt)
+    else:  # current hashes, but an agent state this code cannot load
+        cfg = run_config(load_method(spec.target), spec.suite, spec.profile)
+        torch.save({"protocol_hash": get(spec.suite, spec.profile).hash,
+                    "config_hash": config_hash(cfg), "step": 20, "agent": {"policy": {}}}, ckpt)
+    again = load_result(run(spec, tmp_path / "again", work, threads=1))
+    assert _strip(again) == _strip(fresh)
+    assert ckpt.with_name(ckpt.name + ".unusable").exists()
+    assert "the run starts over" in capsys.readouterr().err
