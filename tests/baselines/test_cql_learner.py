@@ -193,3 +193,19 @@ def test_observation_space_goes_through_the_encoder():
     obs = np.random.default_rng(0).normal(size=(4, OBS)).astype(np.float32)
     np.testing.assert_array_equal(a.act(obs), c.act(obs[..., None]))
     np.testing.assert_array_equal(a.act(obs[0]), c.act(obs[0, :, None]))
+
+
+def test_auto_matmul_dtype_follows_the_hardware_and_is_reported(monkeypatch):
+    from benchmark import provenance
+
+    for flags, want in (({"avx512f"}, torch.float32), ({"avx512f", "avx512_bf16"}, torch.bfloat16),
+                        ({"amx_bf16"}, torch.bfloat16)):
+        monkeypatch.setattr(provenance, "cpu_flags", lambda f=flags: frozenset(f))
+        learner = CQL(6, 2, Config(hidden_dims=(16,), num_samples=2, critic_matmul_dtype="auto"))
+        assert learner.critic.hidden_dtype == want
+        batch = {"observations": torch.randn(4, 6), "actions": torch.rand(4, 2) * 2 - 1,
+                 "rewards": torch.zeros(4), "next_observations": torch.randn(4, 6),
+                 "terminated": torch.zeros(4)}
+        assert learner.update(batch)["critic/bf16"] == float(want == torch.bfloat16)
+    with pytest.raises(ValueError, match="critic_matmul_dtype 'fp8'"):
+        CQL(6, 2, Config(critic_matmul_dtype="fp8"))
