@@ -4,10 +4,17 @@ Every score in the suite comes from `evaluate`: seeded with the protocol's fixed
 seeds, success = ``info["success"]`` at ANY step of the episode (`benchmark.protocol.ANY_STEP`),
 the policy sees only the observation and the task name - never ``info`` (which carries the oracle
 ``successes`` of every task).
+
+Actions are checked before they reach the simulator (`checked_action`): an action that is not a
+finite array of the action space's shape ends its episode at once as a failure (a policy that
+outputs garbage scores 0, and says so on stderr); a finite action outside the action box is clipped
+to it, as Meta-World's own envs do. An exception raised by the policy is not caught: it fails the
+run with its traceback, since it is a bug, not a score.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -76,7 +83,13 @@ def evaluate(
             obs, _ = env.reset(seed=int(seed), options={"task": task})
             first, t = None, 0
             for t in range(1, MAX_EPISODE_STEPS + 1):
-                action = np.asarray(policy(obs, task), dtype=np.float32)
+                action = checked_action(policy(obs, task), env.action_space)
+                if action is None:
+                    warnings.warn(f"task {task}, reset seed {seed}, step {t - 1}: the policy's "
+                                  "action is not a finite array of the action space's shape; the "
+                                  "episode ends as a failure", InvalidActionWarning, stacklevel=2)
+                    first, t = None, t - 1
+                    break
                 obs, _, terminated, truncated, info = env.step(action)
                 if first is None and bool(info["success"]):
                     first = t - 1
@@ -84,6 +97,24 @@ def evaluate(
                     break
             outcomes.append(EpisodeOutcome(int(seed), first is not None, t, first))
     return outcomes
+
+
+class InvalidActionWarning(UserWarning):
+    """A policy produced an action that cannot be executed; its episode ended as a failure."""
+
+
+def checked_action(action: Any, space: gym.spaces.Box) -> np.ndarray | None:
+    """`action` as float32 clipped to the box `space`; None unless a finite array of its shape.
+
+    None, NaN, inf, a wrong shape or a non-numeric value give None: the episode cannot go on.
+    """
+    try:
+        a = np.asarray(action, dtype=np.float32)
+    except (TypeError, ValueError):
+        return None
+    if a.shape != space.shape or not np.isfinite(a).all():
+        return None
+    return np.clip(a, space.low, space.high).astype(np.float32)
 
 
 def evaluate_protocol(

@@ -21,6 +21,8 @@ Scoring is always by position (the final `scored_checkpoints` checkpoints), neve
 best checkpoint. The success metric is `ANY_STEP`: an episode counts as a success when
 ``info["success"]`` is true at any step of it (the data-sharing paper's Meta-World success is
 per-episode success; the example-based paper counts "episodes in which the task is solved").
+An action that is not a finite array of the action space's shape ends its episode as a failure; a
+finite action outside the action box is clipped to it (`benchmark.evaluate.checked_action`).
 """
 
 from __future__ import annotations

@@ -1,0 +1,67 @@
+"""A policy that outputs garbage scores 0, and no garbage action reaches the simulator."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from benchmark.envs.toy.env import GOALS
+from benchmark.evaluate import InvalidActionWarning, evaluate
+
+
+class Recording(gym.Wrapper):
+    """Records every action the simulator is asked to execute."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.actions = []
+
+    def step(self, action):
+        self.actions.append(np.array(action, copy=True))
+        return self.env.step(action)
+
+
+@pytest.fixture
+def env():
+    import benchmark.envs  # noqa: F401  (registers the toy id)
+
+    return Recording(gym.make("Rewardless/ToyReach-v1", task="left").unwrapped)
+
+
+def reacher(obs, task):  # a policy that solves the toy task
+    return np.clip(5 * (GOALS[0] - obs[:2]), -1, 1)
+
+
+@pytest.mark.parametrize("garbage", [
+    None, np.nan, np.full(2, np.nan), np.array([np.inf, 0.0]), np.zeros(3), np.zeros((2, 1)),
+    "left", [1.0, None], object(),
+])
+def test_garbage_actions_end_the_episode_as_a_failure(env, garbage):
+    seen = []
+
+    def hostile(obs, task):
+        seen.append(obs)
+        return reacher(obs, task) if len(seen) < 3 else garbage  # solve first, then garbage
+
+    with pytest.warns(InvalidActionWarning, match="episode ends as a failure"):
+        (outcome,) = evaluate(hostile, env, "left", [1_000_000_000])
+    assert not outcome.success and outcome.length == 2
+    assert all(a.shape == (2,) and np.isfinite(a).all() for a in env.actions)
+
+
+def test_out_of_range_actions_are_clipped_not_executed_as_is(env):
+    (outcome,) = evaluate(lambda obs, task: np.array([-1e6, 0.0]), env, "left", [1_000_000_000])
+    assert np.abs(np.stack(env.actions)).max() <= 1.0
+    assert outcome.length == 20  # a full, valid episode (clipped actions reach x = -0.5 fast)
+
+
+def test_a_solving_policy_still_scores(env):
+    outcomes = evaluate(reacher, env, "left", [1_000_000_000, 1_000_000_001])
+    assert all(o.success for o in outcomes)
+
+
+def test_a_policy_that_raises_fails_the_run(env):
+    def broken(obs, task):
+        raise RuntimeError("bug in the method")
+
+    with pytest.raises(RuntimeError, match="bug in the method"):
+        evaluate(broken, env, "left", [1_000_000_000])
