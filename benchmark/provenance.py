@@ -10,6 +10,7 @@ import subprocess
 from pathlib import Path
 
 import benchmark
+from benchmark import paths
 
 #: The packages whose versions change data or scores; recorded in every file and result.
 TRACKED_PACKAGES = (
@@ -22,9 +23,12 @@ TRACKED_PACKAGES = (
 def code_version() -> str:
     """``git describe`` of the checkout this code runs from (``+dirty`` when modified).
 
-    Falls back to the package version when the code is not in a git checkout.
+    Falls back to the package version when the code is not in a git checkout (an installed wheel,
+    even one installed into a venv inside some other git repository).
     """
-    root = Path(benchmark.__file__).resolve().parent.parent
+    root = paths.checkout()
+    if root is None:
+        return f"v{benchmark.__version__}"
     try:
         out = subprocess.run(
             ["git", "describe", "--always", "--dirty=+dirty", "--abbrev=12"],

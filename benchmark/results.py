@@ -19,16 +19,18 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 
+from benchmark import paths
 from benchmark import protocol as protocol_mod
 from benchmark.files import write_atomic
 
 SCHEMA_VERSION = 1
 SUPPORTED_VERSIONS = (1,)
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-RESULTS_ROOT = REPO_ROOT / "leaderboard" / "results"
-#: The JSON Schema of `RunResult`, committed for outside submitters (regenerate: `json_schema`).
-SCHEMA_FILE = REPO_ROOT / "leaderboard" / f"result-v{SCHEMA_VERSION}.schema.json"
+#: The default results root when this module was imported (`benchmark.paths.results_root`).
+RESULTS_ROOT = paths.results_root()
+#: The JSON Schema of `RunResult`, committed for outside submitters (regenerate: `json_schema`);
+#: only in a checkout.
+SCHEMA_FILE = paths.PACKAGE_PARENT / "leaderboard" / f"result-v{SCHEMA_VERSION}.schema.json"
 
 
 class ResultError(ValueError):

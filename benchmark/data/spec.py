@@ -16,6 +16,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from benchmark import paths
 from benchmark.data.episode import Behaviour
 from benchmark.errors import DatasetError
 
@@ -23,8 +24,8 @@ ID_PATTERN = re.compile(r"^[a-z0-9][a-z0-9_-]*/[a-z0-9][a-z0-9_-]*-v[0-9]+$")
 
 
 def datasets_root() -> Path:
-    """The repository's ``datasets/`` folder (specs, cards and manifests; not a Python package)."""
-    return Path(__file__).resolve().parents[2] / "datasets"
+    """The ``datasets/`` folder of specs, cards and manifests, in a checkout or a wheel."""
+    return paths.datasets_root()
 
 
 class _Strict(BaseModel):

@@ -16,6 +16,7 @@ from typing import Any
 
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+from benchmark import paths
 from benchmark.results import RESULTS_ROOT
 from benchmark.runner import loop as execute_mod
 from benchmark.runner.plan import RunSpec, pending
@@ -102,6 +103,7 @@ def execute(
     todo = pending(runs, results_root)
     if not todo:
         return []
+    work_root = paths.runs_root(work_root)  # here, not in a worker that may start elsewhere
     if ray:
         return _execute_ray(todo, workers, results_root, work_root, ray_address, show_progress,
                             threads)

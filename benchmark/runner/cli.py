@@ -11,15 +11,17 @@ from typing import Annotated
 
 import typer
 
+from benchmark import paths
 from benchmark import protocol as protocol_mod
-from benchmark.results import RESULTS_ROOT
 
 app = typer.Typer(help="Run experiments and render tables.", no_args_is_help=True)
 
 PAPER_SUITES = ("multimodal", "doordrawer")
 
 Profile = Annotated[str, typer.Option(help=f"One of {protocol_mod.PROFILES}.")]
-Results = Annotated[Path, typer.Option(help="Results root.")]
+Results = Annotated[Path | None, typer.Option(
+    help="Results root; default: $REWARDLESS_RESULTS, or leaderboard/results in a checkout, "
+         "or ./rewardless/results.")]
 Workers = Annotated[int, typer.Option(help="Parallel runs (1: in this process).")]
 Ray = Annotated[bool, typer.Option("--ray", help="Execute on Ray.")]
 RayAddress = Annotated[
@@ -58,11 +60,12 @@ def run(
         help="Torch threads per run; default: cores // workers.")] = None,
     ray: Ray = False,
     ray_address: RayAddress = None,
-    results: Results = RESULTS_ROOT,
+    results: Results = None,
 ) -> None:
     """Plan the runs and execute the missing ones (finished runs are skipped, others resume)."""
     from benchmark.runner import execute, pending, plan
 
+    results = paths.results_root(results)
     suites = _split(suite) or list(PAPER_SUITES)
     seed_list = [int(s) for s in _split(seeds) or []] or None
     runs = []
@@ -78,16 +81,18 @@ def run(
 @app.command()
 def tables(
     profile: Profile = "cpu",
-    results: Results = RESULTS_ROOT,
+    results: Results = None,
     out: Annotated[Path | None, typer.Option(
-        help="Tables root; default: leaderboard/tables.")] = None,
+        help="Tables root; default: $REWARDLESS_TABLES, or leaderboard/tables in a checkout, "
+             "or ./rewardless/tables.")] = None,
     curves: Annotated[bool, typer.Option(help="Also plot learning curves (PNG).")] = True,
 ) -> None:
     """Render every table of both papers from existing results only."""
-    from benchmark.tables.render import TABLES_ROOT, render
+    from benchmark.tables.render import render
 
-    written = render(profile, results, out or TABLES_ROOT, curves=curves)
-    typer.echo(f"wrote {len(written)} files under {(out or TABLES_ROOT) / profile}")
+    out = paths.tables_root(out)
+    written = render(profile, paths.results_root(results), out, curves=curves)
+    typer.echo(f"wrote {len(written)} files under {out / profile}")
 
 
 def fetch_datasets(profile: str, suites: list[str]) -> list[str]:
@@ -114,7 +119,7 @@ def reproduce(
     workers: Workers = 1,
     ray: Ray = False,
     ray_address: RayAddress = None,
-    results: Results = RESULTS_ROOT,
+    results: Results = None,
 ) -> None:
     """Fetch the datasets, run whatever the paper tables still miss at `profile`, render them."""
     failed = None

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from benchmark import paths
 from benchmark import protocol as protocol_mod
 from benchmark.agent import (
     AgentSpec,
@@ -36,7 +37,6 @@ from benchmark.agent import (
 from benchmark.evaluate import evaluate_protocol, make_env
 from benchmark.protocol import Protocol
 from benchmark.results import (
-    REPO_ROOT,
     CheckpointRecord,
     DatasetRef,
     EpisodeRecord,
@@ -45,9 +45,6 @@ from benchmark.results import (
     write_result,
 )
 from benchmark.runner.plan import RunSpec
-
-#: Where resumable checkpoints live (git-ignored ``/runs/``); override with $REWARDLESS_RUNS.
-DEFAULT_WORK_ROOT = Path(os.environ.get("REWARDLESS_RUNS", REPO_ROOT / "runs" / "checkpoints"))
 
 
 def _loader(protocol: Protocol) -> tuple[Any, Any, Any]:
@@ -65,7 +62,7 @@ def _dataset_sha256(module: Any, dataset_id: str) -> str:
     """
     if hasattr(module, "sha256"):
         return str(module.sha256(dataset_id))
-    candidates = [REPO_ROOT / "datasets" / dataset_id / "manifest.json"]
+    candidates = [paths.datasets_root() / dataset_id / "manifest.json"]
     if hasattr(module, "dataset_dir"):
         candidates.insert(0, Path(module.dataset_dir(dataset_id)) / "manifest.json")
     for manifest in candidates:
@@ -109,8 +106,9 @@ def _code_version() -> str:
         return provenance.code_version()
     except ImportError:
         try:
-            out = subprocess.run(["git", "describe", "--always", "--dirty=+dirty"], cwd=REPO_ROOT,
-                                 capture_output=True, text=True, timeout=10, check=True)
+            out = subprocess.run(["git", "describe", "--always", "--dirty=+dirty"],
+                                 cwd=paths.PACKAGE_PARENT, capture_output=True, text=True,
+                                 timeout=10, check=True)
             return out.stdout.strip()
         except (OSError, subprocess.SubprocessError):
             return "unknown"
@@ -156,7 +154,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     Args:
         spec: The run.
         results_root: Root of ``<profile>/<suite>/<method>/...`` result files.
-        work_root: Root of resumable checkpoints (`DEFAULT_WORK_ROOT`).
+        work_root: Root of resumable checkpoints (default `benchmark.paths.runs_root`).
         threads: torch intra-op threads for this run (None: leave torch's setting).
 
     Returns:
@@ -164,7 +162,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     """
     if threads is not None:
         torch.set_num_threads(threads)
-    work_root = Path(work_root or DEFAULT_WORK_ROOT)
+    work_root = paths.runs_root(work_root)
     out_path = spec.result_path(results_root)
     ckpt_path = spec.result_path(work_root).with_suffix(".pt")
     protocol = protocol_mod.get(spec.suite, spec.profile)

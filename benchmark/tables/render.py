@@ -18,13 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmark import paths, stats
 from benchmark import protocol as protocol_mod
-from benchmark import stats
-from benchmark.results import REPO_ROOT, RESULTS_ROOT, RunResult, iter_results, task_score
+from benchmark.results import RESULTS_ROOT, RunResult, iter_results, task_score
 from benchmark.tables.findings import FINDINGS, compare
 from benchmark.tables.specs import TABLES, UNAVAILABLE, Column, TableSpec
 
-TABLES_ROOT = REPO_ROOT / "leaderboard" / "tables"
+TABLES_ROOT = paths.tables_root()
 PAPER_VALUES = Path(__file__).with_name("paper_values.toml")
 
 NOT_RUN = "not run at this profile"
