@@ -4,7 +4,7 @@ PROFILE ?= smoke
 WORKERS ?= 2
 export MUJOCO_GL ?= egl
 
-.PHONY: install test lint bench data tables reproduce-tables clean
+.PHONY: install test lint bench data tables reproduce-tables wheel-check clean
 
 install:  ## create .venv with the pinned versions behind every published number
 	test -x $(PY) || python3.11 -m venv .venv || python3 -m venv .venv
@@ -13,6 +13,9 @@ install:  ## create .venv with the pinned versions behind every published number
 
 test:
 	$(PY) -m pytest -q -x --timeout=900
+
+wheel-check:  ## build the wheel, install it in a fresh venv outside the checkout, run the toy suite
+	.ci/wheel-smoke $(PY)
 
 lint:
 	$(PY) -m ruff check benchmark baselines tests bench
