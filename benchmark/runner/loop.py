@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from benchmark import paths, provenance
 from benchmark import protocol as protocol_mod
-from benchmark import provenance
 from benchmark.agent import (
     AgentSpec,
     Method,
@@ -35,7 +35,6 @@ from benchmark.data.manifest import MANIFEST_NAME, read_manifest
 from benchmark.evaluate import evaluate_protocol, make_env
 from benchmark.protocol import Protocol
 from benchmark.results import (
-    REPO_ROOT,
     CheckpointRecord,
     DatasetRef,
     EpisodeRecord,
@@ -44,9 +43,6 @@ from benchmark.results import (
     write_result,
 )
 from benchmark.runner.plan import RunSpec
-
-#: Where resumable checkpoints live (git-ignored ``/runs/``); override with $REWARDLESS_RUNS.
-DEFAULT_WORK_ROOT = Path(os.environ.get("REWARDLESS_RUNS", REPO_ROOT / "runs" / "checkpoints"))
 
 
 def load_data(method: Method, protocol: Protocol, task: str | None) -> tuple[Any, Any, list]:
@@ -120,7 +116,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     Args:
         spec: The run.
         results_root: Root of ``<profile>/<suite>/<method>/...`` result files.
-        work_root: Root of resumable checkpoints (`DEFAULT_WORK_ROOT`).
+        work_root: Root of resumable checkpoints (default `benchmark.paths.runs_root`).
         threads: torch intra-op threads for this run (None: leave torch's setting).
 
     Returns:
@@ -128,7 +124,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     """
     if threads is not None:
         torch.set_num_threads(threads)
-    work_root = Path(work_root or DEFAULT_WORK_ROOT)
+    work_root = paths.runs_root(work_root)
     out_path = spec.result_path(results_root)
     ckpt_path = spec.result_path(work_root).with_suffix(".pt")
     protocol = protocol_mod.get(spec.suite, spec.profile)
