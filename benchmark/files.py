@@ -11,13 +11,15 @@ def write_atomic(path: Path, data: bytes | str) -> None:
     """Write `data` to a temp file beside `path`, fsync it, then rename it onto `path`.
 
     Readers see either the old file or the complete new one, never a part; the temp file is
-    removed if writing fails.
+    removed if writing fails. The file is readable by others (0644 less the umask), as a shared
+    cache or checkout needs (a temp file would otherwise keep mkstemp's private 0600).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     raw = data.encode() if isinstance(data, str) else data
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".partial")
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as f:
             f.write(raw)
             f.flush()
@@ -26,3 +28,10 @@ def write_atomic(path: Path, data: bytes | str) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    """The process umask (read by setting and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask

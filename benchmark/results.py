@@ -61,12 +61,21 @@ class TaskEval(_Strict):
 
 
 class CheckpointRecord(_Strict):
-    """One checkpoint: its step, the training scalars averaged over its chunk, its evaluations."""
+    """One checkpoint: its step, the training scalars averaged over its chunk, its evaluations.
+
+    A training scalar whose average is not finite (NaN or inf: the run diverged) is recorded as
+    None (JSON null), so a diverged run is a result that reads back and scores what it scored.
+    """
 
     step: int
     wall_time_s: float
-    train: dict[str, float]
+    train: dict[str, float | None]
     evals: list[TaskEval]
+
+    @property
+    def diverged(self) -> bool:
+        """Whether some training scalar of this checkpoint's chunk was not finite."""
+        return any(v is None for v in self.train.values())
 
 
 class DatasetRef(_Strict):
@@ -100,6 +109,11 @@ class RunResult(_Strict):
     started_at: str
     finished_at: str
     checkpoints: list[CheckpointRecord]
+
+    @property
+    def diverged_at(self) -> int | None:
+        """The first checkpoint step whose training scalars were not finite, or None."""
+        return next((c.step for c in self.checkpoints if c.diverged), None)
 
     @model_validator(mode="after")
     def _consistent(self) -> RunResult:

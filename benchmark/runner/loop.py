@@ -10,6 +10,7 @@ continues from there and produces the same result file as an uninterrupted one (
 from __future__ import annotations
 
 import datetime as dt
+import math
 import os
 import random
 import sys
@@ -176,7 +177,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         outcomes = evaluate_protocol(agent.act, env, protocol, tasks)
         records.append(CheckpointRecord(
             step=step, wall_time_s=round(time.perf_counter() - t0, 3),
-            train={k: float(v) for k, v in info.items()},
+            train={k: (float(v) if math.isfinite(v) else None) for k, v in info.items()},
             evals=[TaskEval(task=t, episodes=[EpisodeRecord(**vars(o)) for o in outcomes[t]])
                    for t in tasks],
         ))

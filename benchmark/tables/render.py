@@ -148,7 +148,10 @@ def provenance(coll: Collection, pairs: list[tuple[str, str]]) -> str:
         seeds = ",".join(str(k) for k in sorted({r.seed for r in runs}))
         code = ", ".join(sorted({r.code_version for r in runs}))
         data = ", ".join(sorted({f"{d.id}@{d.sha256[:12]}" for r in runs for d in r.datasets}))
-        lines.append(f"- {suite}/{method}: seeds {seeds}; code {code}; data {data}")
+        diverged = ", ".join(f"seed {r.seed} at step {r.diverged_at}"
+                             for r in sorted(runs, key=lambda r: r.seed) if r.diverged_at)
+        lines.append(f"- {suite}/{method}: seeds {seeds}; code {code}; data {data}"
+                     + (f"; DIVERGED (non-finite losses): {diverged}" if diverged else ""))
     return "\n".join(["Produced by:", *lines]) if lines else ""
 
 
