@@ -145,9 +145,9 @@ def test_check_passes_a_fresh_result_and_every_committed_one(result_file):
     assert check_file(result_file)[1] == []
     committed = sorted(RESULTS_ROOT.rglob("seed*.json"))
     assert committed
-    bad = {str(p): problems for p in committed
-           if [x for x in (problems := check_file(p)[1]) if x.code != "stale"]}
-    assert bad == {}  # valid, every one (stale ones, made under an older config, are history)
+    # every committed result is valid (stale ones, made under an older config, are history)
+    problems = {str(p): [x for x in check_file(p)[1] if x.code != "stale"] for p in committed}
+    assert {p: x for p, x in problems.items() if x} == {}
 
 
 def _set(key, value):
