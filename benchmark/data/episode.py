@@ -8,6 +8,7 @@ grants them.
 
 from __future__ import annotations
 
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +39,27 @@ class Behaviour:
     def param(self, key: str, default: float) -> float:
         """Return the extra parameter `key`, or `default` when the spec does not set it."""
         return dict(self.params).get(key, default)
+
+    def check(self, domain: str, task: str, tasks: Sequence[str],
+              params: Mapping[str, Collection[str]]) -> None:
+        """Refuse a task, policy or parameter a domain's roller does not know.
+
+        Args:
+            domain: Named in the messages.
+            task: The episode's task; must be one of `tasks`.
+            tasks: The domain's tasks.
+            params: Policy name -> the parameters it accepts (its keys are the domain's policies).
+
+        Raises:
+            ValueError: Unknown task, policy or parameter (the message lists the known ones).
+        """
+        if task not in tasks:
+            raise ValueError(f"unknown {domain} task {task!r}; expected {tuple(tasks)}")
+        if self.policy not in params:
+            raise ValueError(f"unknown {domain} behaviour {self.policy!r}; use {tuple(params)}")
+        unknown = {k for k, _ in self.params} - set(params[self.policy])
+        if unknown:
+            raise ValueError(f"unknown params {sorted(unknown)} for behaviour {self.policy!r}")
 
 
 @dataclass

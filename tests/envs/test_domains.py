@@ -100,3 +100,13 @@ def test_unknown_domain_names_the_known_ones():
         envs.get("antmaze")
     with pytest.raises(ValueError, match="unknown domain"):
         envs.make_roller("antmaze")
+
+
+def test_roller_refuses_unknown_tasks_policies_and_params(domain):
+    roller = domain.make_roller(images=False)
+    with pytest.raises(ValueError, match="unknown .* task 'no-such-task'"):
+        roller.rollout("no-such-task", Behaviour("expert"), 0)
+    with pytest.raises(ValueError, match="unknown .* behaviour 'sac'"):
+        roller.rollout(domain.tasks[0], Behaviour("sac"), 0)
+    with pytest.raises(ValueError, match=r"unknown params \['typo'\]"):
+        roller.rollout(domain.tasks[0], Behaviour("expert", params=(("typo", 1.0),)), 0)

@@ -141,13 +141,7 @@ class Roller:
 
     def _policy(self, task: str, behaviour: Behaviour, seed: int) -> Callable[[int], np.ndarray]:
         """Return ``act(t) -> (4,) float32`` for this episode (reads the env's current state)."""
-        if task not in MULTIMODAL_TASKS:
-            raise ValueError(f"unknown multimodal task {task!r}; expected {MULTIMODAL_TASKS}")
-        if behaviour.policy not in _PARAMS:
-            raise ValueError(f"unknown multimodal behaviour {behaviour.policy!r}; use {POLICIES}")
-        unknown = {k for k, _ in behaviour.params} - _PARAMS[behaviour.policy]
-        if unknown:
-            raise ValueError(f"unknown params {sorted(unknown)} for behaviour {behaviour.policy!r}")
+        behaviour.check("multimodal", task, MULTIMODAL_TASKS, _PARAMS)
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
         noise = float(behaviour.noise)
         env = self.env

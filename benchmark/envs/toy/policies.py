@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from benchmark.data.episode import Behaviour, Episode
-from benchmark.envs.toy import EPISODE_STEPS
+from benchmark.envs.toy import EPISODE_STEPS, TASKS
 from benchmark.envs.toy.env import GOALS, ToyReachEnv
 
 POLICIES = ("expert", "random")
@@ -28,11 +28,8 @@ class Roller:
 
     def rollout(self, task: str, behaviour: Behaviour, seed: int) -> Episode:
         """One 20-step episode of `behaviour` on `task` from ``reset(seed=seed)``."""
-        if behaviour.policy not in POLICIES:
-            raise ValueError(f"unknown toy behaviour {behaviour.policy!r}; expected {POLICIES}")
-        if behaviour.params:
-            raise ValueError(f"toy behaviours take no params, got {dict(behaviour.params)}")
-        task_id = ToyReachEnv._task_id(task)
+        behaviour.check("toy", task, TASKS, {policy: () for policy in POLICIES})
+        task_id = TASKS.index(task)
         rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
         obs, _ = self.env.reset(seed=seed, options={"task": task})
         observations, actions, successes, terminated, truncated = [obs], [], [], [], []
