@@ -41,6 +41,7 @@ from torch import nn
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from anywhere without install
 
 from baselines.learners.cql import CQL, Config, tanh_gaussian_sample  # noqa: E402
+from benchmark.provenance import has_fast_bf16  # noqa: E402
 
 LOG_HALF = math.log(0.5)
 
@@ -260,7 +261,9 @@ def machine(device: str) -> dict[str, object]:
         pass
     info = {
         "cpu": cpu, "cpu_count": os.cpu_count(), "threads": torch.get_num_threads(),
-        "avx512_bf16": "avx512_bf16" in flags, "torch": torch.__version__, "device": device,
+        "avx512_bf16": "avx512_bf16" in flags, "amx_bf16": "amx_bf16" in flags,
+        "auto_dtype": "bfloat16" if has_fast_bf16(device) else "float32",
+        "torch": torch.__version__, "device": device,
         "python": platform.python_version(), "ld_preload": os.environ.get("LD_PRELOAD", ""),
         "load_avg": os.getloadavg() if hasattr(os, "getloadavg") else None,
     }
@@ -289,9 +292,36 @@ def build(name: str, cfg: Config, ds: int, da: int, device: str):
     if name == "reference":
         torch.manual_seed(0)
         return ReferenceCQL(ds, da, cfg, device).update
-    dtype = "bfloat16" if name.endswith("bf16") else "float32"
+    dtype = ("bfloat16" if name.endswith("bf16") else "auto" if name.endswith("auto")
+             else "float32")
     vcfg = replace(cfg, compile=name.startswith("compiled"), critic_matmul_dtype=dtype)
     return CQL(ds, da, vcfg, seed=0, device=device).update
+
+
+MATMUL_OPS = ("aten::bmm", "aten::baddbmm", "aten::addmm", "aten::mm", "aten::matmul",
+              "aten::linear", "aten::addbmm")
+
+
+def op_breakdown(update, batch, n: int = 10) -> dict[str, float]:
+    """Share of an update's self CPU time per op kind (torch.profiler over `n` updates).
+
+    ``matmul``: the GEMM ops (`MATMUL_OPS`); ``optimizer``: Adam; ``elementwise``: the rest of
+    the aten ops (activations, their backward, casts, copies, reductions); ``top``: the five
+    largest ops by self time.
+    """
+    from torch.profiler import ProfilerActivity, profile
+
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(n):
+            update(batch)
+    events = [e for e in prof.key_averages() if e.key.startswith("aten::")]
+    total = sum(e.self_cpu_time_total for e in events) or 1.0
+    matmul = sum(e.self_cpu_time_total for e in events if e.key in MATMUL_OPS)
+    adam = sum(e.self_cpu_time_total for e in events if "adam" in e.key.lower())
+    top = sorted(events, key=lambda e: -e.self_cpu_time_total)[:5]
+    return {"matmul": matmul / total, "optimizer": adam / total,
+            "elementwise": (total - matmul - adam) / total,
+            "top": {e.key: e.self_cpu_time_total / total for e in top}}
 
 
 def timed(update, batch, device: str, seconds: float) -> tuple[float, float]:
@@ -318,7 +348,8 @@ def main() -> None:
                    help="hidden sizes, comma-separated (cpu profile: 256,256)")
     p.add_argument("--repeats", type=int, default=3, help="rounds over all variants")
     p.add_argument("--seconds", type=float, default=5.0, help="per variant and round")
-    p.add_argument("--variants", default="reference,eager,compiled,eager-bf16,compiled-bf16")
+    p.add_argument("--variants",
+                   default="reference,eager,compiled,eager-bf16,compiled-bf16,eager-auto")
     p.add_argument("--out", default="runs/bench/cql.json")
     args = p.parse_args()
     if args.threads:
@@ -374,6 +405,8 @@ def main() -> None:
         if "reference" in rates:  # per-round ratios cancel load that changes between rounds
             ratios = [x / y for x, y in zip(rates[name], rates["reference"], strict=True)]
             res["speedup_vs_reference"] = statistics.median(ratios)
+        if dev == "cpu":
+            res["time_share"] = op_breakdown(updates[name], batch)
         results[name] = res
 
     out = {"machine": info,
@@ -397,7 +430,8 @@ def _print_table(out: dict) -> None:
     alloc = "tcmalloc" if "tcmalloc" in m["ld_preload"] else "glibc malloc"
     console = Console(width=120)
     console.print(f"[bold]CQL update[/bold]  cpu {m['cpu']} x{m['cpu_count']} "
-                  f"(avx512_bf16 {m['avx512_bf16']}), {m['threads']} threads, torch {m['torch']}, "
+                  f"(avx512_bf16 {m['avx512_bf16']}, amx {m['amx_bf16']}: auto = "
+                  f"{m['auto_dtype']}), {m['threads']} threads, torch {m['torch']}, "
                   f"device {m.get('gpu', m['device'])}, {alloc}, "
                   f"load {m['load_avg'][0]:.1f} -> {m['load_avg_end'][0]:.1f}")
     console.print(f"GEMM GFLOP/s: fp32 4096^3 {g['fp32_4096']:.0f}, fp32 CQL shape "
@@ -407,13 +441,14 @@ def _print_table(out: dict) -> None:
                   f"{out['roofline_updates_per_s_fp32']:.1f} updates/s")
     t = Table()
     for col in ("variant", "updates/s", "min..max", "x reference", "CPU s/update", "GFLOP/s",
-                "of fp32 SGEMM", "warm-up s"):
+                "of fp32 SGEMM", "matmul time", "warm-up s"):
         t.add_column(col, justify="right")
     for name, r in out["results"].items():
         sp = r.get("speedup_vs_reference")
         t.add_row(name, f"{r['updates_per_s']:.2f}", f"{r['min']:.2f}..{r['max']:.2f}",
                   f"{sp:.2f}" if sp else "-", f"{r['cpu_s_per_update']:.3f}",
                   f"{r['achieved_gflops']:.0f}", f"{100 * r['roofline_fraction']:.0f}%",
+                  f"{100 * r['time_share']['matmul']:.0f}%" if "time_share" in r else "-",
                   f"{r['warmup_s']:.1f}")
     console.print(t)
 
