@@ -226,14 +226,48 @@ def datasets_montage(
         _fail(exc)
 
 
-def main() -> None:
-    """Entry point that also works as ``python -m benchmark.cli``."""
+#: Exceptions that mean "the user asked for something that does not exist or is malformed":
+#: an unknown suite, profile, method or dataset, a bad seed list, a malformed file. They are shown
+#: as one plain message (exit status 2); anything else is a bug and keeps its traceback.
+USER_ERRORS = (RewardlessError, KeyError, ValueError, FileNotFoundError)
+
+EXIT_CODES = """Exit status: 0 done; 1 done, but some runs failed or some result files were rejected
+(each named above); 2 a user error (unknown name, bad argument, malformed file; the message says
+which and what to do; --debug shows the traceback); 130 interrupted."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``rewardless`` and ``python -m benchmark.cli``; returns the exit status.
+
+    ``--debug`` anywhere on the command line shows the full traceback of a user error.
+    """
+    args = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in args
+    args = [a for a in args if a != "--debug"]
     try:
-        app()
-    except RewardlessError as exc:  # pragma: no cover - commands catch their own
-        console.print(f"[red]error:[/red] {exc}")
-        sys.exit(2)
+        code = app(args=args, prog_name="rewardless", standalone_mode=False)
+    except typer.Exit as exc:
+        return exc.exit_code
+    except (typer.Abort, KeyboardInterrupt):
+        console.print("interrupted")
+        return 130
+    except typer.TyperException as exc:  # bad usage: the parser's own message
+        if not hasattr(exc, "show"):
+            raise
+        exc.show()
+        return int(getattr(exc, "exit_code", 2))
+    except USER_ERRORS as exc:
+        if debug:
+            raise
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        console.print(f"[red]error:[/red] {message}", highlight=False)
+        console.print("(rewardless ... --debug shows the traceback)", highlight=False)
+        return 2
+    return code if isinstance(code, int) else 0
+
+
+app.info.epilog = EXIT_CODES
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

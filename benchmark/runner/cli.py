@@ -48,6 +48,17 @@ def table_methods(suite: str) -> list[str]:
     return [m for m in dict.fromkeys(wanted) if m in installed]
 
 
+def _seeds(values: list[str] | None) -> list[int] | None:
+    """``--seeds 0,1,2`` as integers; a value that is not one is a user error naming it."""
+    if not values:
+        return None
+    bad = [v for v in values if not v.lstrip("-").isdigit()]
+    if bad:
+        raise ValueError(f"--seeds: {', '.join(map(repr, bad))} is not an integer; "
+                         "give seeds like --seeds 0,1,2")
+    return [int(v) for v in values]
+
+
 @app.command()
 def run(
     profile: Profile = "cpu",
@@ -73,7 +84,7 @@ def run(
 
     results = paths.results_root(results)
     suites = _split(suite) or paper_suites()
-    seed_list = [int(s) for s in _split(seeds) or []] or None
+    seed_list = _seeds(_split(seeds))
     runs = []
     for s in suites:
         ms = _split(methods) or table_methods(s)

@@ -72,6 +72,13 @@ def plan(profile: str, suites: Sequence[str], methods: Sequence[str],
     for suite in suites:
         p = protocol_mod.get(suite, profile)
         run_seeds = tuple(seeds) if seeds is not None else p.seeds
+        outside = [s for s in run_seeds if s not in p.seeds]
+        if outside:
+            raise ValueError(f"seed(s) {outside} are not seeds of the {suite}/{profile} protocol "
+                             f"{p.seeds}: results of other seeds would not count")
+        unknown = sorted(set(tasks or ()) - set(p.tasks))
+        if unknown:
+            raise ValueError(f"task(s) {unknown} are not tasks of {suite}: {p.tasks}")
         run_tasks: Sequence[str | None] = [None] if p.multitask else [
             t for t in p.tasks if tasks is None or t in tasks]
         # Seeds outermost: a sweep cut short still has every method at the first seeds.

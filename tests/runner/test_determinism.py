@@ -13,11 +13,11 @@ def _strip(result):
 
 
 def test_training_is_deterministic_given_its_seed(tmp_path):
-    (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[3])
+    (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[0])
     a = load_result(run(spec, tmp_path / "a", tmp_path / "wa", threads=1))
     b = load_result(run(spec, tmp_path / "b", tmp_path / "wb", threads=1))
     assert _strip(a) == _strip(b)
     assert a.checkpoints[-1].train["actor/bc_mse"] > 0
-    (other,) = plan("smoke", ["toy"], ["bc"], seeds=[4])
+    (other,) = plan("smoke", ["toy"], ["bc"], seeds=[1])
     c = load_result(run(other, tmp_path / "c", tmp_path / "wc", threads=1))
     assert c.checkpoints[0].train != a.checkpoints[0].train

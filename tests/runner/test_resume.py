@@ -61,7 +61,7 @@ def test_killed_run_resumes_to_identical_result(tmp_path):
 
 
 def test_checkpoint_of_another_protocol_or_config_is_not_resumed(tmp_path):
-    (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[2])
+    (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[1])
     fresh = load_result(run(spec, tmp_path / "fresh", tmp_path / "w0", threads=1))
     work = tmp_path / "work"
     ckpt = spec.result_path(work).with_suffix(".pt")
@@ -77,7 +77,7 @@ def test_a_checkpoint_that_cannot_be_used_is_set_aside_and_the_run_starts_over(
     from benchmark.agent import config_hash, load_method, run_config
     from benchmark.protocol import get
 
-    (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[3])
+    (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[0])
     fresh = load_result(run(spec, tmp_path / "fresh", tmp_path / "w0", threads=1))
     work = tmp_path / "work"
     ckpt = spec.result_path(work).with_suffix(".pt")
