@@ -52,21 +52,42 @@ def _fail(exc: RewardlessError) -> None:
 
 
 @datasets_app.command("list")
-def datasets_list() -> None:
-    """List every dataset version with its kind, size and whether it is in the cache."""
+def datasets_list(
+    as_json: Annotated[bool, typer.Option("--json", help="One JSON object per dataset.")] = False,
+) -> None:
+    """List every dataset version with its kind, size and whether it is in the cache.
+
+    On a terminal: a table. Piped or redirected: one tab-separated line per dataset with whole
+    ids (``--json``: JSON lines), for scripts.
+    """
+    import json
+
     from benchmark.data import available_ids, dataset_dir, get_spec
     from benchmark.data.catalog import reference_manifest
 
-    table = Table("id", "kind", "domain", "episodes/examples", "reference", "cached")
+    rows = []
     for did in available_ids():
         spec = get_spec(did)
-        count = sum((g.episodes or g.examples or 0) for g in spec.groups)
         ref = reference_manifest(did)
-        ref_text = f"{ref.fingerprint.transitions:,} transitions" if ref else "-"
-        cached = (dataset_dir(did) / "manifest.json").is_file()
-        table.add_row(
-            did, spec.kind, spec.domain, f"{count:,}", ref_text, "yes" if cached else "no"
-        )
+        rows.append({
+            "id": did, "kind": spec.kind, "domain": spec.domain,
+            "episodes": sum((g.episodes or g.examples or 0) for g in spec.groups),
+            "transitions": ref.fingerprint.transitions if ref else None,
+            "cached": (dataset_dir(did) / "manifest.json").is_file(),
+        })
+    if as_json:
+        for row in rows:
+            typer.echo(json.dumps(row))
+        return
+    if not sys.stdout.isatty():
+        for r in rows:
+            typer.echo("\t".join(str(r[k]) for k in r))
+        return
+    table = Table("id", "kind", "domain", "episodes/examples", "reference", "cached")
+    for r in rows:
+        ref_text = f"{r['transitions']:,} transitions" if r["transitions"] is not None else "-"
+        table.add_row(r["id"], r["kind"], r["domain"], f"{r['episodes']:,}", ref_text,
+                      "yes" if r["cached"] else "no")
     Console().print(table)
 
 

@@ -38,3 +38,15 @@ def test_debug_shows_the_traceback():
     out = subprocess.run([sys.executable, "-m", "benchmark.cli", "--debug", "run", "--profile",
                           "smoke", "--suite", "nope"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 1 and "Traceback" in out.stderr
+
+
+def test_datasets_list_gives_whole_ids_to_a_pipe_and_json():
+    from benchmark.data import available_ids
+
+    base = [sys.executable, "-m", "benchmark.cli", "datasets", "list"]
+    plain = subprocess.run(base, capture_output=True, text=True, timeout=120, check=True)
+    assert [line.split("\t")[0] for line in plain.stdout.splitlines()] == available_ids()
+    js = subprocess.run([*base, "--json"], capture_output=True, text=True, timeout=120, check=True)
+    import json
+
+    assert [json.loads(line)["id"] for line in js.stdout.splitlines()] == available_ids()
