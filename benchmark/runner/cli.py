@@ -80,6 +80,7 @@ def run(
     results: Results = None,
 ) -> None:
     """Plan the runs and execute the missing ones (finished runs are skipped, others resume)."""
+    from benchmark.results import load_result, task_score
     from benchmark.runner import execute, pending, plan
 
     results = paths.results_root(results)
@@ -96,8 +97,24 @@ def run(
         typer.echo(f"dataset unavailable: {problem}", err=True)
     if problems:
         raise typer.Exit(1)
-    execute(todo, workers=workers, results_root=results, ray=ray, ray_address=ray_address,
-            threads=threads)
+    from benchmark.runner.backends import RunFailures
+
+    failed: RunFailures | None = None
+    try:
+        execute(todo, workers=workers, results_root=results, ray=ray, ray_address=ray_address,
+                threads=threads)
+    except RunFailures as err:
+        failed = err
+    for r in todo:  # where each result went, and what it scored
+        path = r.result_path(results)
+        if path.exists():
+            result = load_result(path)
+            tasks = result.protocol["tasks"] if result.task is None else [result.task]
+            scores = ", ".join(f"{t} {task_score(result, t):.2f}" for t in tasks)
+            typer.echo(f"{r.key}: {scores} -> {path}")
+    if failed is not None:
+        typer.echo(str(failed), err=True)
+        raise typer.Exit(1)
 
 
 @app.command()
@@ -156,7 +173,8 @@ def reproduce(
         failed = err
     tables(profile=profile, results=results, out=None, curves=True)
     if failed is not None:
-        typer.echo(f"some runs failed: {failed}", err=True)
+        typer.echo("some runs failed" + (f": {failed}" if str(failed) else " (listed above)"),
+                   err=True)
         raise typer.Exit(1)
 
 

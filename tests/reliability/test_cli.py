@@ -1,7 +1,9 @@
 """The command line answers fast: its import pulls in no heavy package a command may not need."""
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 
 def test_the_cli_imports_neither_torch_nor_mujoco_until_a_command_needs_them():
@@ -50,3 +52,19 @@ def test_datasets_list_gives_whole_ids_to_a_pipe_and_json():
     import json
 
     assert [json.loads(line)["id"] for line in js.stdout.splitlines()] == available_ids()
+
+
+def test_run_says_where_each_result_went_and_its_score_and_a_failure_is_status_1(tmp_path):
+    here = str(Path(__file__).parents[1] / "runner")  # sleepy_method:broken cannot be built
+    base = [sys.executable, "-m", "benchmark.cli", "run", "--profile", "smoke", "--suite", "toy",
+            "--seeds", "0", "--results", str(tmp_path / "results")]
+    env = {**os.environ, "PYTHONPATH": here, "REWARDLESS_RUNS": str(tmp_path / "runs")}
+    ok = subprocess.run([*base, "--methods", "random"], capture_output=True, text=True,
+                        timeout=300, env=env)
+    assert ok.returncode == 0, ok.stderr
+    assert "smoke/toy/random/seed0: left " in ok.stdout and "-> " + str(tmp_path) in ok.stdout
+    bad = subprocess.run([*base, "--methods", "sleepy_method:broken,bc"], capture_output=True,
+                         text=True, timeout=300, env=env)
+    assert bad.returncode == 1
+    assert "smoke/toy/bc/seed0: left" in bad.stdout  # the others still ran
+    assert "this method cannot be built" in bad.stderr and "Traceback" not in bad.stderr
