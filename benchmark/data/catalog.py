@@ -8,7 +8,7 @@ from pathlib import Path
 
 from benchmark.data.cache import dataset_dir
 from benchmark.data.download import fetch_file, mirror_urls
-from benchmark.data.generation import build_manifest, generate
+from benchmark.data.generation import build_manifest, fingerprint, generate
 from benchmark.data.manifest import (
     MANIFEST_NAME,
     Manifest,
@@ -17,7 +17,7 @@ from benchmark.data.manifest import (
     read_manifest,
     write_manifest,
 )
-from benchmark.data.reader import read_shard
+from benchmark.data.reader import check_integrity, read_shard
 from benchmark.data.spec import get_spec
 from benchmark.errors import DatasetError, DownloadError
 
@@ -42,6 +42,35 @@ class VerifyReport:
         return not self.problems
 
 
+def _verify_file(path: Path, report: VerifyReport) -> VerifyReport:
+    """One shard: readable (CRCs), and, where its folder has a manifest, the manifest's bytes."""
+    manifest_path = path.parent / MANIFEST_NAME
+    manifest = None
+    if manifest_path.is_file():
+        try:
+            manifest = read_manifest(manifest_path)
+        except DatasetError as exc:
+            report.problems.append(str(exc))
+            return report
+        entry = next((f for f in manifest.files if f.path == path.name), None)
+        if entry is None:
+            report.problems.append(f"{path}: not listed in {manifest_path}")
+            return report
+        report.problems += check_files(manifest.model_copy(update={"files": [entry]}),
+                                       path.parent)
+        if report.problems:
+            return report
+    else:
+        report.notes.append(f"{path}: no {MANIFEST_NAME} beside it; its sha256 is not checked")
+    try:
+        check_integrity(path)
+        shard = read_shard(path, oracle=True, dataset_id=manifest.id if manifest else None)
+        report.notes.append(f"{path}: {len(shard.episodes)} episodes, readable")
+    except DatasetError as exc:
+        report.problems.append(str(exc))
+    return report
+
+
 def verify(target: str | Path, *, root: Path | None = None) -> VerifyReport:
     """Verify a dataset id in the cache, a dataset folder, or a single MCAP file.
 
@@ -52,12 +81,7 @@ def verify(target: str | Path, *, root: Path | None = None) -> VerifyReport:
     report = VerifyReport(str(target))
     path = Path(target)
     if path.suffix == ".mcap" and path.exists():
-        try:
-            shard = read_shard(path, oracle=True)
-            report.notes.append(f"{path}: {len(shard.episodes)} episodes, readable")
-        except DatasetError as exc:
-            report.problems.append(str(exc))
-        return report
+        return _verify_file(path, report)
     if path.is_dir():
         folder = path
     else:
@@ -71,12 +95,24 @@ def verify(target: str | Path, *, root: Path | None = None) -> VerifyReport:
     report.problems += check_files(manifest, folder)
     if report.problems:
         return report
-    # sha256 proves the bytes are those of the manifest; reading proves they parse.
+    # sha256 proves the bytes are those of the manifest; reading proves they parse, with their
+    # CRCs, and belong to this dataset under these names; the fingerprint is recomputed from them
+    # rather than trusted from the manifest.
+    shards = []
     for entry in manifest.files:
         try:
-            read_shard(folder / entry.path, oracle=True)
+            check_integrity(folder / entry.path)
+            shards.append(read_shard(folder / entry.path, oracle=True, dataset_id=manifest.id))
         except DatasetError as exc:
             report.problems.append(str(exc))
+    if report.problems:
+        return report
+    recomputed = fingerprint(get_spec(manifest.id), shards)
+    if recomputed != manifest.fingerprint:
+        report.problems += [f"the manifest's fingerprint is not that of its shards: {d}"
+                            for d in compare_fingerprints(recomputed, manifest.fingerprint)
+                            or ["(values differ)"]]
+        return report
     reference = reference_manifest(manifest.id)
     if reference is None:
         report.notes.append("no committed reference manifest for this version")

@@ -65,7 +65,8 @@ def load(
     paths = [folder / f.path for f in manifest.files]
     with ThreadPoolExecutor(max_workers=min(8, os.cpu_count() or 1)) as pool:
         shards = list(
-            pool.map(lambda p: read_shard(p, oracle=need_oracle, images=want_images), paths)
+            pool.map(lambda p: read_shard(p, oracle=need_oracle, images=want_images,
+                                          dataset_id=dataset_id), paths)
         )
     return _assemble(dataset_id, spec.tasks, spec.kind, shards, view, want_images)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,12 +41,33 @@ class Shard:
     frames: list[bytes] | None = None  # PNG payloads, T+1 per episode, in episode order
 
 
+def check_integrity(path: Path) -> None:
+    """Read every record of `path` once, checking every chunk's CRC and the data section's CRC.
+
+    Catches a damaged byte anywhere in the data section, including parts a query never reads
+    (message indexes, other topics' chunks). Used by ``verify`` and by generation before it keeps
+    an existing shard; `load` relies on the manifest's sha256 and the chunk CRCs of what it reads.
+
+    Raises:
+        DatasetError: naming the file, when a CRC does not match or a record is malformed.
+    """
+    from mcap.stream_reader import StreamReader
+
+    path = Path(path)
+    with _open(path) as stream:
+        try:
+            for _ in StreamReader(stream, validate_crcs=True).records:
+                pass
+        except (McapError, ValueError, EOFError, OSError, struct.error) as exc:
+            raise DatasetError(f"{path}: damaged MCAP data ({type(exc).__name__}: {exc})") from exc
+
+
 def read_metadata(path: Path) -> dict[str, str]:
     """Return the ``rewardless`` metadata record, checking the schema version."""
     path = Path(path)
     with _open(path) as stream:
         try:
-            reader = make_reader(stream)
+            reader = make_reader(stream, validate_crcs=True)
             for record in reader.iter_metadata():
                 if record.name == fmt.METADATA_NAME:
                     return _check_metadata(path, dict(record.metadata))
@@ -54,15 +76,26 @@ def read_metadata(path: Path) -> dict[str, str]:
     raise DatasetError(f"{path}: no '{fmt.METADATA_NAME}' metadata record; not a Rewardless file")
 
 
-def read_shard(path: Path, *, oracle: bool = False, images: bool = False) -> Shard:
+def read_shard(path: Path, *, oracle: bool = False, images: bool = False,
+               dataset_id: str | None = None) -> Shard:
     """Read the episodes of `path`; oracle labels and PNG frames only when requested.
+
+    Every chunk's CRC is checked, and the file's metadata must name the file itself (``shard``)
+    and, when `dataset_id` is given, that dataset: a shard copied or renamed from another place
+    is refused even where its checksum was recomputed into a manifest.
 
     Raises:
         DatasetError: naming the file, when it is truncated, corrupted, of an unknown schema
-            version, or internally inconsistent.
+            version, of another dataset or shard name, or internally inconsistent.
     """
     path = Path(path)
     metadata = read_metadata(path)
+    if metadata.get("shard") != path.name:
+        raise DatasetError(f"{path}: its metadata names shard {metadata.get('shard')!r}, not "
+                           f"{path.name!r}: a renamed or swapped file")
+    if dataset_id is not None and metadata.get("dataset_id") != dataset_id:
+        raise DatasetError(f"{path}: a shard of dataset {metadata.get('dataset_id')!r}, not of "
+                           f"{dataset_id!r}")
     topics = [fmt.TOPIC_EPISODE]
     if oracle:
         topics.append(fmt.TOPIC_ORACLE)
@@ -74,7 +107,7 @@ def read_shard(path: Path, *, oracle: bool = False, images: bool = False) -> Sha
     frames: list[bytes] = []
     with _open(path) as stream:
         try:
-            reader = make_reader(stream)
+            reader = make_reader(stream, validate_crcs=True)
             classes = {t: fmt.message_class(n) for t, n in fmt.SCHEMA_OF_TOPIC.items()}
             for schema, channel, message in reader.iter_messages(
                 topics=topics, log_time_order=False

@@ -52,6 +52,7 @@ def write_shard(
             stream,
             compression=CompressionType.NONE if images else CompressionType.ZSTD,
             chunk_size=4 << 20,
+            enable_data_crcs=True,  # the data section's CRC: `reader.check_integrity` reads it
         )
         writer.start(profile="rewardless", library="rewardless")
         writer.add_metadata(

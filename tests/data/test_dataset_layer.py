@@ -43,9 +43,9 @@ def test_unlabeled_view_never_reads_oracle_topic(fake_datasets, monkeypatch):
     real = reader_mod.read_shard
     seen = []
 
-    def spy(path, *, oracle=False, images=False):
+    def spy(path, *, oracle=False, images=False, **kwargs):
         seen.append(oracle)
-        return real(path, oracle=oracle, images=images)
+        return real(path, oracle=oracle, images=images, **kwargs)
 
     monkeypatch.setattr("benchmark.data.loader.read_shard", spy)
     load("fake/tiny-v1", "unlabeled")

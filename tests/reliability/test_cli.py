@@ -1,4 +1,4 @@
-"""The command line answers fast: its import pulls in no heavy package a command may not need."""
+"""The command line: fast to start, plain about user errors, clear about where results went."""
 
 import os
 import subprocess
