@@ -86,9 +86,9 @@ def _read_checkpoint(path: Path) -> dict[str, Any] | None:
     """The run's checkpoint, or None when there is none or it cannot be read (then set aside)."""
     if not path.exists():
         return None
-    try:
-        state = torch.load(path, weights_only=False)
-    except Exception as err:  # truncated or corrupt file
+    try:  # weights_only: tensors, numbers, strings and containers; loading never runs code
+        state = torch.load(path, weights_only=True)
+    except Exception as err:  # truncated, corrupt, or holding objects that would run code
         _set_aside(path, f"cannot be read ({type(err).__name__}: {err})")
         return None
     if not isinstance(state, dict):

@@ -71,7 +71,17 @@ def test_checkpoint_of_another_protocol_or_config_is_not_resumed(tmp_path):
     assert _strip(again) == _strip(fresh)
 
 
-@pytest.mark.parametrize("damage", ["truncated", "foreign", "unrestorable"])
+class _Payload:
+    """Unpickling this would run code: it must never happen when a checkpoint is loaded."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+@pytest.mark.parametrize("damage", ["truncated", "foreign", "unrestorable", "code"])
 def test_a_checkpoint_that_cannot_be_used_is_set_aside_and_the_run_starts_over(
         tmp_path, damage, capsys):
     from benchmark.agent import config_hash, load_method, run_config
@@ -86,6 +96,8 @@ def test_a_checkpoint_that_cannot_be_used_is_set_aside_and_the_run_starts_over(
         ckpt.write_bytes(b"PK\x03\x04 not a whole torch file")
     elif damage == "foreign":
         torch.save([1, 2, 3], ckpt)
+    elif damage == "code":
+        torch.save({"protocol_hash": "x", "payload": _Payload(str(tmp_path / "ran"))}, ckpt)
     else:  # current hashes, but an agent state this code cannot load
         cfg = run_config(load_method(spec.target), spec.suite, spec.profile)
         torch.save({"protocol_hash": get(spec.suite, spec.profile).hash,
@@ -94,3 +106,4 @@ def test_a_checkpoint_that_cannot_be_used_is_set_aside_and_the_run_starts_over(
     assert _strip(again) == _strip(fresh)
     assert ckpt.with_name(ckpt.name + ".unusable").exists()
     assert "the run starts over" in capsys.readouterr().err
+    assert not (tmp_path / "ran").exists()  # the file's code never ran
