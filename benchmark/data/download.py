@@ -57,6 +57,12 @@ _SCHEMES = frozenset({"http", "https", "file"})
 _TRANSIENT_HTTP = frozenset({408, 425, 429, 500, 502, 503, 504})
 _RETRY_BACKOFF_S = 0.5  # first retry waits this long, doubling per retry; tests set it to 0
 _RETRY_BACKOFF_MAX_S = 8.0
+#: A mirror that delivers less than LOW_SPEED_BYTES_PER_S on average over LOW_SPEED_WINDOW_S (curl's
+#: --speed-limit / --speed-time), or no whole file within MIRROR_DEADLINE_S, is given up and the
+#: next one tried; the partial file is kept for it to resume.
+LOW_SPEED_BYTES_PER_S = 10_000
+LOW_SPEED_WINDOW_S = 30.0
+MIRROR_DEADLINE_S = 3600.0
 _USER_AGENT = f"rewardless/{__version__}"
 _SHA256_RE = re.compile(r"[0-9a-fA-F]{64}")
 _CONTENT_RANGE_RE = re.compile(r"bytes\s+(\d+)-(\d+)/(\d+|\*)")
@@ -216,17 +222,28 @@ class _Partial:
         self.path.unlink(missing_ok=True)
         self.report(-n)
 
-    def append_from(self, source: BinaryIO, expected: int | None) -> None:
-        """Append ``source`` to EOF; raise `_RetryMirror` if it ends short of ``expected`` bytes."""
+    def append_from(self, source: BinaryIO, expected: int | None, size: int | None = None,
+                    deadline: float | None = None) -> None:
+        """Append ``source`` to EOF; raise `_RetryMirror` if it ends short of ``expected`` bytes.
+
+        Never writes past ``size`` (the manifest's size: a server that sends more is cut off
+        there, verification then judges the bytes), and gives the mirror up (`_MirrorFailed`)
+        when it is slower than the low-speed limit or past ``deadline`` (``time.monotonic``).
+        """
         received = 0
+        window_start, window_bytes = time.monotonic(), 0
+        read = getattr(source, "read1", source.read)  # what has arrived, not a full chunk
         try:
             out = open(self.path, "ab")  # closed by the with below
         except OSError as exc:
             raise DownloadError(f"cannot write {self.path}: {exc}") from exc
         with out:
             while True:
+                room = CHUNK_SIZE if size is None else min(CHUNK_SIZE, size - self.length())
+                if room <= 0:
+                    break  # the manifest size is reached: the rest the server sends is not ours
                 try:
-                    chunk = source.read(CHUNK_SIZE)
+                    chunk = read(room)
                 except (http.client.HTTPException, OSError) as exc:  # IncompleteRead, RST, timeout
                     raise _RetryMirror(
                         f"connection dropped after {received} bytes of the body "
@@ -240,6 +257,18 @@ class _Partial:
                     raise DownloadError(f"cannot write {self.path}: {exc}") from exc
                 received += len(chunk)
                 self.report(len(chunk))
+                now = time.monotonic()
+                if deadline is not None and now > deadline:
+                    raise _MirrorFailed(f"no whole file within {MIRROR_DEADLINE_S:g} s "
+                                        f"({received} bytes in this request)")
+                window_bytes += len(chunk)
+                if now - window_start >= LOW_SPEED_WINDOW_S:
+                    rate = window_bytes / (now - window_start)
+                    if rate < LOW_SPEED_BYTES_PER_S:
+                        raise _MirrorFailed(
+                            f"too slow: {rate:.0f} bytes/s over {now - window_start:.0f} s "
+                            f"(limit {LOW_SPEED_BYTES_PER_S} bytes/s)")
+                    window_start, window_bytes = now, 0
         if expected is not None and received < expected:
             raise _RetryMirror(f"connection closed after {received} of {expected} bytes")
 
@@ -307,6 +336,7 @@ def _fetch_http(
     retries: int,
 ) -> None:
     """Bring the partial up to the whole file from an http(s) mirror, retrying dropped transfers."""
+    deadline = time.monotonic() + MIRROR_DEADLINE_S  # for this mirror, retries included
     last: _RetryMirror | None = None
     for attempt in range(retries + 1):
         if attempt:
@@ -319,7 +349,7 @@ def _fetch_http(
             if have > size:
                 partial.discard()
         try:
-            _http_attempt(opener, url, partial, size, timeout)
+            _http_attempt(opener, url, partial, size, timeout, deadline)
             return
         except _RetryMirror as exc:
             last = exc
@@ -332,6 +362,7 @@ def _http_attempt(
     partial: _Partial,
     size: int | None,
     timeout: float,
+    deadline: float | None = None,
 ) -> None:
     """One request: append the rest of the file to the partial, or raise why not."""
     offset = partial.length()
@@ -370,7 +401,7 @@ def _http_attempt(
                 partial.discard()  # the server ignored Range and sends everything
         else:
             raise _MirrorFailed(f"unexpected HTTP {status} {response.reason}")
-        partial.append_from(response, expected)
+        partial.append_from(response, expected, size, deadline)
     if size is not None and (have := partial.length()) < size:
         raise _RetryMirror(f"connection closed at {have} of {size} bytes")
 

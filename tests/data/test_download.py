@@ -74,6 +74,9 @@ class _Handler(BaseHTTPRequestHandler):
 class _Server(ThreadingHTTPServer):
     mirror: Mirror
 
+    def handle_error(self, request: object, client_address: object) -> None:
+        pass  # a client that hangs up on a hostile handler is the point, not a test failure
+
 
 @pytest.fixture
 def serve() -> Iterator[Callable[..., Mirror]]:
@@ -609,3 +612,63 @@ def test_mirror_urls_names_env_var_for_bad_env_mirror(monkeypatch: pytest.Monkey
     monkeypatch.setenv(download.MIRRORS_ENV, "s3://bucket/")
     with pytest.raises(DownloadError, match=r"\$REWARDLESS_MIRRORS"):
         mirror_urls(["https://host/"], "a.mcap")
+
+
+# ---------------------------------------------------------------------------- slow and flooding
+
+
+def trickles(handler: BaseHTTPRequestHandler, mirror: Mirror, n: int) -> None:
+    """Sends the file 2 KiB at a time, 0.05 s apart (~40 KB/s), until released or done."""
+    status, start = _body_range(handler, mirror.payload)
+    body = mirror.payload[start or 0:]
+    handler.send_response(206 if start else 200)
+    if start:
+        handler.send_header("Content-Range",
+                            f"bytes {start}-{len(mirror.payload) - 1}/{len(mirror.payload)}")
+    handler.send_header("Content-Length", str(len(body)))
+    handler.end_headers()
+    for i in range(0, len(body), 2048):
+        if mirror.release.wait(0.05):
+            return
+        try:
+            handler.wfile.write(body[i:i + 2048])
+            handler.wfile.flush()
+        except OSError:
+            return
+
+
+def floods(handler: BaseHTTPRequestHandler, mirror: Mirror, n: int) -> None:
+    """The file, then garbage without end, with no Content-Length (close-delimited)."""
+    handler.send_response(200)
+    handler.end_headers()
+    try:
+        handler.wfile.write(mirror.payload)
+        for _ in range(200):  # bounded: ~200 MiB at most
+            if mirror.release.is_set():
+                return
+            handler.wfile.write(b"\0" * 2**20)
+    except OSError:
+        return
+
+
+def test_a_mirror_slower_than_the_limit_is_given_up_for_the_next(serve, tmp_path, monkeypatch):
+    monkeypatch.setattr(download, "LOW_SPEED_BYTES_PER_S", 200_000)
+    monkeypatch.setattr(download, "LOW_SPEED_WINDOW_S", 0.5)
+    slow, fast = serve(trickles), serve(good)
+    dest = fetch_file([slow.url, fast.url], tmp_path / "f.bin", sha256=SHA, size=len(PAYLOAD))
+    assert dest.read_bytes() == PAYLOAD
+    assert len(slow.requests) == 1 and len(fast.requests) == 1  # not retried: given up
+    assert fast.ranges[0] is not None  # the next mirror resumed what the slow one sent
+
+
+def test_the_overall_deadline_gives_a_mirror_up(serve, tmp_path, monkeypatch):
+    monkeypatch.setattr(download, "MIRROR_DEADLINE_S", 0.3)
+    slow = serve(trickles)
+    with pytest.raises(DownloadError, match="no whole file within 0.3 s"):
+        fetch_file([slow.url], tmp_path / "f.bin", sha256=SHA, size=len(PAYLOAD))
+
+
+def test_a_flooding_mirror_is_read_only_up_to_the_manifest_size(serve, tmp_path):
+    flood = serve(floods)
+    dest = fetch_file([flood.url], tmp_path / "f.bin", sha256=SHA, size=len(PAYLOAD))
+    assert dest.stat().st_size == len(PAYLOAD) and dest.read_bytes() == PAYLOAD
