@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from benchmark.data.cache import dataset_dir
-from benchmark.data.download import fetch_file, mirror_urls
+from benchmark.data.download import fetch_file, mirror_urls, sha256_file
 from benchmark.data.generation import build_manifest, fingerprint, generate
 from benchmark.data.manifest import (
     MANIFEST_NAME,
@@ -151,32 +151,46 @@ def get(
     reference = reference_manifest(dataset_id)
     if reference is not None:
         if mirror_urls(reference.mirrors, f"{dataset_id}/{MANIFEST_NAME}"):
-            try:
-                for entry in reference.files:
-                    target = folder / entry.path
-                    if target.is_file() and target.stat().st_size == entry.bytes:
-                        continue
-                    fetch_file(
-                        mirror_urls(reference.mirrors, f"{dataset_id}/{entry.path}"),
-                        target,
-                        sha256=entry.sha256,
-                        size=entry.bytes,
-                        progress=on_bytes,
-                    )
+            failed = _download_files(dataset_id, reference, folder, on_bytes, log)
+            if not failed:
                 write_manifest(reference, folder / MANIFEST_NAME)
                 report = verify(dataset_id, root=root)
                 if report.ok:
                     log(f"{dataset_id}: downloaded and verified")
                     return reference
                 log(f"{dataset_id}: downloaded files failed verification: {report.problems}")
-            except DownloadError as exc:
-                log(f"{dataset_id}: download failed, regenerating ({exc})")
+            else:  # only those: generation keeps every shard that is whole and of this generator
+                log(f"{dataset_id}: {len(failed)} of {len(reference.files)} file(s) could not be "
+                    f"downloaded ({', '.join(failed)}); generating what is missing")
     log(f"{dataset_id}: generating from datasets/{dataset_id}/spec.toml")
     manifest = generate(dataset_id, out=root, workers=workers, on_shard=on_shard)
     report = verify(dataset_id, root=root)
     if not report.ok:
         raise DatasetError(f"{dataset_id}: regenerated data failed verification: {report.problems}")
     return manifest
+
+
+def _download_files(dataset_id: str, reference: Manifest, folder: Path,
+                    on_bytes: Callable[[int], None] | None,
+                    log: Callable[[str], None]) -> list[str]:
+    """Fetch every file of `reference` not already present intact; return those that failed.
+
+    A file already there is kept only when its sha256 matches; a file no mirror delivers costs
+    only itself (the others are still fetched), and the caller generates what is missing.
+    """
+    failed = []
+    for entry in reference.files:
+        target = folder / entry.path
+        if target.is_file() and target.stat().st_size == entry.bytes and (
+                sha256_file(target) == entry.sha256):
+            continue
+        try:
+            fetch_file(mirror_urls(reference.mirrors, f"{dataset_id}/{entry.path}"), target,
+                       sha256=entry.sha256, size=entry.bytes, progress=on_bytes)
+        except DownloadError as exc:
+            log(f"{dataset_id}: {entry.path}: {exc}")
+            failed.append(entry.path)
+    return failed
 
 
 def publish_reference(dataset_id: str, *, root: Path | None = None) -> Path:

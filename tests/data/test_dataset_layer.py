@@ -6,6 +6,7 @@ import pytest
 
 from benchmark.data import format as fmt
 from benchmark.data import generate, load, verify, views
+from benchmark.data import generation as gen
 from benchmark.data import reader as reader_mod
 from benchmark.data.catalog import get, publish_reference
 from benchmark.data.manifest import read_manifest
@@ -227,10 +228,31 @@ def test_get_prefers_mirror_then_regenerates(fake_datasets, tmp_path):
     ref_path.write_text(json.dumps(ref))
     logs.clear()
     manifest = get("fake/tiny-v1", log=logs.append)
-    assert any("regenerating" in line for line in logs), logs
+    assert any("generating what is missing" in line for line in logs), logs
     assert [f.sha256 for f in manifest.files] == [
         f.sha256 for f in read_manifest(ref_path).files
     ]
+
+
+def test_one_file_no_mirror_has_costs_only_that_file(fake_datasets, tmp_path, monkeypatch):
+    root, cache = fake_datasets
+    generate("fake/tiny-v1", out=tmp_path / "mirror")
+    publish_reference("fake/tiny-v1", root=tmp_path / "mirror")
+    ref_path = root / "fake/tiny-v1" / "manifest.json"
+    ref = json.loads(ref_path.read_text())
+    ref["mirrors"] = [(tmp_path / "mirror").as_uri() + "/"]
+    ref_path.write_text(json.dumps(ref))
+    lost = ref["files"][1]["path"]
+    (tmp_path / "mirror" / "fake/tiny-v1" / lost).unlink()  # the mirror lacks one file
+    made = []
+    real = gen._make_shard
+    monkeypatch.setattr(gen, "_make_shard", lambda did, plan, folder: made.append(plan.name)
+                        or real(did, plan, folder))
+    logs = []
+    manifest = get("fake/tiny-v1", log=logs.append)
+    assert made == [lost]  # the downloaded shards were kept, only the lost one was generated
+    assert [f.sha256 for f in manifest.files] == [f["sha256"] for f in ref["files"]]
+    assert verify("fake/tiny-v1").ok
 
 
 def test_regenerated_elsewhere_passes_on_fingerprint(fake_datasets):
