@@ -16,9 +16,8 @@ import fcntl
 import os
 import time
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +39,7 @@ from benchmark.data.reader import check_integrity, read_metadata, read_shard
 from benchmark.data.spec import DatasetSpec, get_spec
 from benchmark.data.writer import write_shard
 from benchmark.errors import DatasetError
+from benchmark.processes import worker_pool
 from benchmark.provenance import code_version, generator_version, hardware, package_versions
 
 #: Attempts per wanted success example before a shard gives up (expert success is >= 90%).
@@ -243,8 +243,7 @@ def _generate_locked(
             if on_shard:
                 on_shard(plan.name, done, len(plans))
     else:
-        # spawn: MuJoCo/EGL contexts must not be inherited through fork.
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        with worker_pool(workers) as pool:  # stops its workers on Ctrl-C / SIGTERM / error
             pending = {pool.submit(_make_shard, spec.id, p, str(folder)) for p in todo}
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)

@@ -6,17 +6,17 @@ oversubscribe the cores; on Ray each task asks for that many CPUs.
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from pathlib import Path
 from typing import Any
 
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from benchmark import paths
+from benchmark.processes import worker_pool
 from benchmark.results import RESULTS_ROOT
 from benchmark.runner import loop as execute_mod
 from benchmark.runner.plan import RunSpec, pending
@@ -127,10 +127,9 @@ def execute(
             if failures:
                 raise RunFailures(failures)
             return out
-        # spawn, not fork: forking a process that already runs torch threads can deadlock.
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_pin,
-                                 initargs=(threads,)) as pool:
+        # spawn, not fork: forking a process that already runs torch threads can deadlock;
+        # the pool's workers stop with it (Ctrl-C, SIGTERM); their checkpoints resume.
+        with worker_pool(workers, initializer=_pin, initargs=(threads,)) as pool:
             started, keys = {}, {}
             futures = set()
             for spec in todo:
