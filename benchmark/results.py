@@ -21,7 +21,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 
-from benchmark import paths
+from benchmark import envs, paths
 from benchmark import protocol as protocol_mod
 from benchmark.configs import to_dict as config_to_dict
 from benchmark.files import write_atomic
@@ -45,12 +45,25 @@ class _Strict(BaseModel):
 
 
 class EpisodeRecord(_Strict):
-    """One evaluation episode."""
+    """One evaluation episode (strict types: ``success`` is a JSON boolean, not 1 or "yes")."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     reset_seed: int
     success: bool
     length: int
     first_success: int | None = None
+
+    @model_validator(mode="after")
+    def _consistent(self) -> EpisodeRecord:
+        if self.length < 0:
+            raise ValueError(f"episode length {self.length} < 0")
+        if self.success != (self.first_success is not None):
+            raise ValueError("success must be true exactly when first_success is set")
+        if self.first_success is not None and not 0 <= self.first_success < self.length:
+            raise ValueError(f"first_success {self.first_success} outside the episode's "
+                             f"{self.length} steps")
+        return self
 
 
 class TaskEval(_Strict):
@@ -300,6 +313,12 @@ def check(result: RunResult, path: Path | None = None) -> list[Problem]:
     if not current.multitask and r.task not in current.tasks:
         problems.append(Problem("protocol", f"task {r.task!r} is not a task of {r.suite} "
                                             f"{current.tasks}"))
+    steps = envs.get(current.domain).episode_steps
+    long = sorted({e.length for c in r.checkpoints for t in c.evals for e in t.episodes
+                   if e.length > steps})
+    if long:
+        problems.append(Problem("protocol", f"episode lengths {long} exceed the {steps} steps of "
+                                            f"a {current.domain} episode"))
     allowed = {p.get("dataset_id"), p.get("success_examples_id") or p.get("dataset_id")}
     for d in r.datasets:
         if d.id not in allowed:

@@ -203,3 +203,21 @@ def test_plan_reruns_what_check_rejects(result_file, tmp_path):
     assert pending([spec], root) == []
     _moved(result_file, tmp_path, _set("config_hash", "0" * 16))
     assert pending([spec], root) == [spec]
+
+
+def _episode(**change):
+    def mutate(raw):
+        raw["checkpoints"][0]["evals"][0]["episodes"][0].update(change)
+    return mutate
+
+
+@pytest.mark.parametrize("mutate, code", [
+    (_episode(success=1), "schema"),                          # not a JSON boolean
+    (_episode(success="yes"), "schema"),
+    (_episode(success=True, first_success=None), "schema"),   # a success with no success step
+    (_episode(success=True, first_success=25, length=20), "schema"),
+    (_episode(length=-1), "schema"),
+    (_episode(length=999), "protocol"),                       # longer than a toy episode
+])
+def test_check_rejects_forged_episode_records(result_file, tmp_path, mutate, code):
+    assert _codes(_moved(result_file, tmp_path, mutate)) == [code]

@@ -21,6 +21,8 @@ def paper_suites() -> list[str]:
     """The registered suites that the paper tables and ``reproduce`` run (not the toy suite)."""
     return [name for name, s in sorted(protocol_mod.suites().items()) if s.in_tables]
 
+#: The default profile, the same as the Makefile's PROFILE: the fast one.
+DEFAULT_PROFILE = "smoke"
 Profile = Annotated[str, typer.Option(help=f"One of {protocol_mod.PROFILES}.")]
 Results = Annotated[Path | None, typer.Option(
     help="Results root; default: $REWARDLESS_RESULTS, or leaderboard/results in a checkout, "
@@ -61,7 +63,7 @@ def _seeds(values: list[str] | None) -> list[int] | None:
 
 @app.command()
 def run(
-    profile: Profile = "cpu",
+    profile: Profile = DEFAULT_PROFILE,
     suite: Annotated[
         list[str] | None, typer.Option(help="Suite(s), comma-separated: "
                                      f"{', '.join(sorted(protocol_mod.suites()))}; "
@@ -119,7 +121,7 @@ def run(
 
 @app.command()
 def tables(
-    profile: Profile = "cpu",
+    profile: Profile = DEFAULT_PROFILE,
     results: Results = None,
     out: Annotated[Path | None, typer.Option(
         help="Tables root; default: $REWARDLESS_TABLES, or leaderboard/tables in a checkout, "
@@ -158,7 +160,7 @@ def fetch_datasets(profile: str, suites: list[str]) -> list[str]:
 
 @app.command()
 def reproduce(
-    profile: Profile = "cpu",
+    profile: Profile = DEFAULT_PROFILE,
     workers: Workers = 1,
     ray: Ray = False,
     ray_address: RayAddress = None,
