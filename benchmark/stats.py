@@ -82,6 +82,26 @@ def mean_ci(samples: np.ndarray, confidence: float = 0.95) -> Interval:
     return Interval(mean, mean - half, mean + half)
 
 
+def bootstrap_ci(samples: np.ndarray, confidence: float = 0.95, reps: int = 10_000,
+                 seed: int = 0) -> Interval:
+    """Mean with a percentile-bootstrap interval over independent samples (seeds).
+
+    The interval of resampled means (seeds drawn with replacement, `reps` times, a fixed seed so
+    tables re-render identically) stays within the samples' range, so success rates keep their
+    [0, 1] scale where a t-interval over 3 seeds does not (``36.7 +- 136.8``). One sample: the
+    degenerate interval [x, x].
+    """
+    x = np.asarray(samples, dtype=float).ravel()
+    mean = float(x.mean())
+    if len(x) < 2:
+        return Interval(mean, mean, mean)
+    draws = np.random.default_rng(seed).integers(0, len(x), size=(reps, len(x)))
+    means = x[draws].mean(axis=1)
+    alpha = (1 - confidence) / 2
+    low, high = np.quantile(means, [alpha, 1 - alpha])
+    return Interval(mean, float(low), float(high))
+
+
 def iqm(scores: np.ndarray, reps: int = 2000, confidence: float = 0.95, seed: int = 0) -> Interval:
     """Interquartile mean of a (runs, tasks) score matrix with a stratified-bootstrap CI."""
     library, metrics = _import_rliable()

@@ -40,3 +40,14 @@ def test_probability_of_improvement():
     assert stats.probability_of_improvement(x, y, reps=200).value == 1.0
     assert stats.probability_of_improvement(y, x, reps=200).value == 0.0
     assert stats.probability_of_improvement(x, x, reps=200).value == pytest.approx(0.5)
+
+
+def test_bootstrap_interval_stays_in_the_scores_range_where_a_t_interval_does_not():
+    from benchmark.stats import bootstrap_ci, mean_ci
+
+    scores = np.array([0.0, 0.0, 1.0])  # door-close: one seed of three solved it
+    t, b = mean_ci(scores), bootstrap_ci(scores)
+    assert t.low < 0 and t.high > 1  # the t-interval leaves [0, 1]
+    assert 0 <= b.low <= b.value <= b.high <= 1 and b.value == pytest.approx(1 / 3)
+    assert bootstrap_ci(scores) == b  # seeded: tables re-render identically
+    assert bootstrap_ci(np.array([0.4])) == type(b)(0.4, 0.4, 0.4)

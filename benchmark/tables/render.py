@@ -85,8 +85,9 @@ def cell_text(coll: Collection, spec: TableSpec, col: Column, method: str, paper
     if isinstance(got, str):
         return f"{got} ({ref})"
     vals, expected = got
-    ci = stats.mean_ci(vals)
-    text = f"{_num(ci.value, spec.unit)} ± {_num(ci.half_width, spec.unit)} ({ref})"
+    ci = stats.bootstrap_ci(vals)
+    text = (f"{_num(ci.value, spec.unit)} [{_num(ci.low, spec.unit)}, {_num(ci.high, spec.unit)}]"
+            f" ({ref})")
     if len(vals) < expected:
         text += f" [{len(vals)}/{expected} seeds]"
     return text
@@ -134,7 +135,9 @@ def to_latex(title: str, header: list[str], rows: list[list[str]], note: str) ->
 
 def _note(spec: TableSpec, profile: str) -> str:
     unit = "success rate in %" if spec.unit == "percent" else "success rate (fraction)"
-    return (f"Profile `{profile}`. Cells: ours ± 95% CI over seeds (paper: {spec.paper}); {unit}. "
+    return (f"Profile `{profile}`. Cells: ours, mean over seeds [95% percentile-bootstrap "
+            f"interval over seeds, within the score's range] (paper: {spec.paper}, as published: "
+            f"mean ± its 95% CI); {unit}. "
             "Scores use the final checkpoints fixed by the protocol, never the best one.")
 
 
@@ -254,7 +257,8 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
     for suite in sorted({s for s, _ in coll.runs}):
         header, rows = leaderboard_grid(coll, suite)
         title = f"Leaderboard: {suite}"
-        note = f"Profile `{profile}`. Success rate (fraction), mean ± 95% CI over seeds."
+        note = (f"Profile `{profile}`. Success rate (fraction), mean over seeds [95% "
+                "percentile-bootstrap interval over seeds].")
         made_by = provenance(coll, [(su, m) for su, m in sorted(coll.runs) if su == suite])
         md = to_markdown(title, header, rows, f"{note}\n\n{made_by}" if made_by else note)
         for ext, text in (("md", md), ("tex", to_latex(title, header, rows, note))):

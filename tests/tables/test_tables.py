@@ -50,7 +50,7 @@ def test_cells_that_cannot_be_filled_say_why(toy_results, tmp_path):
     tex = (tmp_path / "smoke" / "ds_table1.tex").read_text()
     assert r"\begin{tabular}" in tex and r"$\pm$" in tex
     board = (tmp_path / "smoke" / "leaderboard_toy.md").read_text()
-    assert "| bc | 1.00 ± 0.00 |" in board
+    assert "| bc | 1.00 [1.00, 1.00] |" in board
     assert "IQM" in (tmp_path / "smoke" / "aggregates.md").read_text()
 
 
