@@ -132,7 +132,14 @@ def _shard_progress() -> Progress:
         TimeElapsedColumn(),
         TimeRemainingColumn(),
         console=console,
+        disable=not console.is_terminal,  # a log gets `_step` lines, not redraws
     )
+
+
+def _step(label: str, done: int, total: int, name: str) -> None:
+    """One plain progress line per finished file, where stderr is a log, not a terminal."""
+    if not console.is_terminal:
+        console.print(f"{label}: {done}/{total} files ({name})", highlight=False)
 
 
 @datasets_app.command("generate")
@@ -154,6 +161,7 @@ def datasets_generate(
 
             def on_shard(name: str, done: int, total: int) -> None:
                 progress.update(bar, completed=done, total=total)
+                _step(f"generating {dataset_id}", done, total, name)
 
             manifest = generate(dataset_id, out=out, workers=workers, on_shard=on_shard)
         report = verify(dataset_id, root=out)
@@ -189,17 +197,24 @@ def datasets_get(
                 BarColumn(),
                 DownloadColumn(),
                 TransferSpeedColumn(),
-                MofNCompleteColumn(),
                 TimeRemainingColumn(),
                 console=console,
-            ) as progress:
-                dl = progress.add_task(f"{dataset_id}", total=None)
+                disable=not console.is_terminal,
+            ) as progress, _shard_progress() as shards:
+                # Two counters, each in its own unit: bytes downloaded, files generated.
+                dl = progress.add_task(f"downloading {dataset_id}", total=None)
+                gen = shards.add_task(f"generating {dataset_id}", total=None)
+
+                def on_shard(name: str, done: int, total: int, gen=gen, did=dataset_id) -> None:
+                    shards.update(gen, completed=done, total=total)
+                    _step(f"generating {did}", done, total, name)
+
                 manifest = get(
                     dataset_id,
                     root=out,
                     workers=workers,
                     on_bytes=lambda n, dl=dl: progress.advance(dl, n),
-                    on_shard=lambda _n, d, t, dl=dl: progress.update(dl, completed=d, total=t),
+                    on_shard=on_shard,
                     log=progress.console.print,
                 )
             console.print(f"{dataset_id}: ready, {manifest.fingerprint.transitions:,} transitions")

@@ -7,6 +7,7 @@ oversubscribe the cores; on Ray each task asks for that many CPUs.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, wait
@@ -53,6 +54,9 @@ class _Tracker:
             TextColumn("[bold]runs"), BarColumn(), TextColumn("{task.description}"),
             TimeElapsedColumn(), disable=not show, transient=False,
         )
+        # In a log (stderr not a terminal) one plain line per finished run replaces the redraws.
+        self.plain = show and not self.progress.console.is_terminal
+        self._said = 0
         self.task = self.progress.add_task("", total=total)
 
     def finish(self, key: str, started: float, result: Callable[[], Any], out: list,
@@ -72,10 +76,11 @@ class _Tracker:
             mean = sum(self.durations) / len(self.durations)
             remaining = (self.total - self.done) * mean / max(1, self.workers)
             eta = time.strftime("%H:%M:%S", time.gmtime(remaining))
-        self.progress.update(
-            self.task, completed=self.done,
-            description=f"done {self.done}  running {self.running}  left {left}  ETA {eta}",
-        )
+        description = f"done {self.done}  running {self.running}  left {left}  ETA {eta}"
+        self.progress.update(self.task, completed=self.done, description=description)
+        if self.plain and self.done > self._said:
+            self._said = self.done
+            print(f"runs: {description}", file=sys.stderr, flush=True)
 
 
 def execute(

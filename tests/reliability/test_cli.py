@@ -68,3 +68,19 @@ def test_run_says_where_each_result_went_and_its_score_and_a_failure_is_status_1
     assert bad.returncode == 1
     assert "smoke/toy/bc/seed0: left" in bad.stdout  # the others still ran
     assert "this method cannot be built" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_progress_in_a_log_is_one_plain_line_per_file_and_per_run(tmp_path):
+    env = {**os.environ, "REWARDLESS_DATA": str(tmp_path / "data"),
+           "REWARDLESS_RUNS": str(tmp_path / "runs")}
+    got = subprocess.run([sys.executable, "-m", "benchmark.cli", "datasets", "get",
+                          "toy/reach-v1"], capture_output=True, text=True, timeout=120, env=env)
+    assert got.returncode == 0, got.stderr
+    lines = [x for x in got.stderr.splitlines() if "files (" in x]
+    assert [x.split(": ")[1].split()[0] for x in lines] == ["1/4", "2/4", "3/4", "4/4"]
+    assert "\r" not in got.stderr  # no redraws
+    ran = subprocess.run([sys.executable, "-m", "benchmark.cli", "run", "--profile", "smoke",
+                          "--suite", "toy", "--methods", "random", "--results",
+                          str(tmp_path / "results")], capture_output=True, text=True,
+                         timeout=300, env=env)
+    assert ran.returncode == 0 and "runs: done 2" in ran.stderr
