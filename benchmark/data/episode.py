@@ -8,8 +8,9 @@ grants them.
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -144,3 +145,43 @@ class Episode:
     def length(self) -> int:
         """Number of transitions."""
         return len(self.actions)
+
+
+def record_episode(
+    env: Any,
+    act: Callable[[int], np.ndarray],
+    observation: Any,
+    max_steps: int,
+    *,
+    task_id: int,
+    reset_seed: int,
+    policy: str,
+    observe: Callable[[Any], tuple[np.ndarray, np.ndarray | None]] | None = None,
+) -> Episode:
+    """Step `env` with ``act(t)`` from its reset `observation` and record the episode.
+
+    The one rollout loop of every domain's roller: at most `max_steps` steps, ending at the
+    first terminated or truncated step; reward = success (`Episode.from_steps`). `observe` maps an
+    observation to ``(state, frame or None)`` (default: the observation itself, no frame).
+    """
+    observe = observe or (lambda o: (o, None))
+    state, frame = observe(observation)
+    states, frames = [state], [frame]
+    actions, successes, terminated, truncated = [], [], [], []
+    for t in range(max_steps):
+        action = act(t)
+        observation, _, term, trunc, info = env.step(action)
+        state, frame = observe(observation)
+        states.append(state)
+        frames.append(frame)
+        actions.append(action)
+        successes.append(info["successes"])
+        terminated.append(term)
+        truncated.append(trunc)
+        if term or trunc:
+            break
+    return Episode.from_steps(
+        task_id=task_id, reset_seed=reset_seed, policy=policy, observations=states,
+        actions=actions, terminated=terminated, truncated=truncated, successes=successes,
+        images=None if frames[0] is None else frames,
+    )

@@ -15,13 +15,18 @@ pytest_plugins = ["tests.data.conftest"]
 DID = "fake/tiny-v1"
 
 
+def _first_chunk(path):
+    """The index record of a shard's first chunk (its offset and length)."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        return make_reader(f).get_summary().chunk_indexes[0]
+
+
 def _flip(path, at=None):
     """Flip one bit: in the middle of the first chunk's records by default."""
     if at is None:
-        from mcap.reader import make_reader
-
-        with open(path, "rb") as f:
-            chunk = make_reader(f).get_summary().chunk_indexes[0]
+        chunk = _first_chunk(path)
         at = chunk.chunk_start_offset + chunk.chunk_length // 2
     data = bytearray(path.read_bytes())
     data[at] ^= 0x01
@@ -83,10 +88,7 @@ def test_verify_finds_a_flip_in_bytes_no_query_reads(fake_datasets):
     m = generate(DID)
     folder = cache / DID
     shard = folder / m.files[0].path
-    from mcap.reader import make_reader
-
-    with open(shard, "rb") as f:
-        chunk = make_reader(f).get_summary().chunk_indexes[0]
+    chunk = _first_chunk(shard)
     _flip(shard, at=chunk.chunk_start_offset + chunk.chunk_length + 20)  # its message index
     _rehash(folder)
     report = verify(DID)

@@ -57,7 +57,7 @@ from metaworld.policies import (
     SawyerDrawerOpenV3Policy,
 )
 
-from benchmark.data.episode import Behaviour, Episode
+from benchmark.data.episode import Behaviour, Episode, record_episode
 from benchmark.envs.doordrawer import TASKS as DOORDRAWER_TASKS
 from benchmark.envs.doordrawer.env import EPISODE_STEPS, HAND_HIGH, HAND_LOW, DoorDrawerEnv
 
@@ -127,29 +127,13 @@ class Roller:
         act = self._policy(task, behaviour, seed)
         env = self.env
         obs, _ = env.reset(seed=seed, options={"task": task})
-        observations = [obs]
-        frames = [env.render()] if self.images else None
-        actions, successes, terminated, truncated = [], [], [], []
         with warnings.catch_warnings():
             # Meta-World's move() warns whenever a gain saturates the action; it always does.
             warnings.simplefilter("ignore")
-            for t in range(EPISODE_STEPS):
-                action = act(t)
-                obs, _, term, trunc, info = env.step(action)
-                observations.append(obs)
-                actions.append(action)
-                successes.append(info["successes"])
-                terminated.append(term)
-                truncated.append(trunc)
-                if frames is not None:
-                    frames.append(env.render())
-                if term or trunc:
-                    break
-        return Episode.from_steps(
-            task_id=DOORDRAWER_TASKS.index(task), reset_seed=seed, policy=behaviour.name,
-            observations=observations, actions=actions, terminated=terminated,
-            truncated=truncated, successes=successes, images=frames,
-        )
+            return record_episode(
+                env, act, obs, EPISODE_STEPS, task_id=DOORDRAWER_TASKS.index(task),
+                reset_seed=seed, policy=behaviour.name,
+                observe=(lambda o: (o, env.render())) if self.images else None)
 
     def _policy(self, task: str, behaviour: Behaviour, seed: int) -> Callable[[int], np.ndarray]:
         """Return ``act(t) -> (4,) float32`` for this episode (reads the env's current state)."""

@@ -61,7 +61,7 @@ from metaworld.policies import (
     SawyerPlateSlideV3Policy,
 )
 
-from benchmark.data.episode import Behaviour, Episode
+from benchmark.data.episode import Behaviour, Episode, record_episode
 from benchmark.envs.multimodal import TASKS as MULTIMODAL_TASKS
 from benchmark.envs.multimodal.env import AGENT_STEPS, MultimodalEnv
 
@@ -105,35 +105,13 @@ class Roller:
         act = self._policy(task, behaviour, seed)
         env = self.env
         obs, _ = env.reset(seed=seed, options={"task": task})
-        states, frames = [], []
-
-        def record(o: dict | np.ndarray) -> None:
-            if self.images:
-                states.append(o["state"])
-                frames.append(o["image"])
-            else:
-                states.append(o)
-
-        record(obs)
-        actions, successes, terminated, truncated = [], [], [], []
         with warnings.catch_warnings():
             # Meta-World's move() warns whenever a gain saturates the action; it always does.
             warnings.simplefilter("ignore")
-            for t in range(AGENT_STEPS):
-                action = act(t)
-                obs, _, term, trunc, info = env.step(action)
-                record(obs)
-                actions.append(action)
-                successes.append(info["successes"])
-                terminated.append(term)
-                truncated.append(trunc)
-                if term or trunc:
-                    break
-        return Episode.from_steps(
-            task_id=MULTIMODAL_TASKS.index(task), reset_seed=seed, policy=behaviour.name,
-            observations=states, actions=actions, terminated=terminated, truncated=truncated,
-            successes=successes, images=frames if self.images else None,
-        )
+            return record_episode(
+                env, act, obs, AGENT_STEPS, task_id=MULTIMODAL_TASKS.index(task),
+                reset_seed=seed, policy=behaviour.name,
+                observe=(lambda o: (o["state"], o["image"])) if self.images else None)
 
     def close(self) -> None:
         """Free the env's renderer."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchmark.data.episode import Behaviour, Episode
+from benchmark.data.episode import Behaviour, Episode, record_episode
 from benchmark.envs.toy import EPISODE_STEPS, TASKS
 from benchmark.envs.toy.env import GOALS, ToyReachEnv
 
@@ -32,25 +32,17 @@ class Roller:
         task_id = TASKS.index(task)
         rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
         obs, _ = self.env.reset(seed=seed, options={"task": task})
-        observations, actions, successes, terminated, truncated = [obs], [], [], [], []
-        for _ in range(EPISODE_STEPS):
+
+        def act(t: int) -> np.ndarray:
             if behaviour.policy == "expert":
                 action = _GAIN * (GOALS[task_id] - self.env.position)
                 action = action + behaviour.noise * rng.normal(size=2)
             else:
                 action = rng.uniform(-1.0, 1.0, 2)
-            action = np.clip(action, -1.0, 1.0).astype(np.float32)
-            obs, _, term, trunc, info = self.env.step(action)
-            observations.append(obs)
-            actions.append(action)
-            successes.append(info["successes"])
-            terminated.append(term)
-            truncated.append(trunc)
-            if term or trunc:
-                break
-        return Episode.from_steps(
-            task_id=task_id, reset_seed=seed, policy=behaviour.name, observations=observations,
-            actions=actions, terminated=terminated, truncated=truncated, successes=successes)
+            return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+        return record_episode(self.env, act, obs, EPISODE_STEPS, task_id=task_id,
+                              reset_seed=seed, policy=behaviour.name)
 
     def close(self) -> None:
         """Release the env."""
