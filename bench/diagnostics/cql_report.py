@@ -1,6 +1,7 @@
 """Tables and a plot from the JSONL logs of bench/diagnostics/cql_screen.py.
 
-    .venv/bin/python bench/diagnostics/cql_report.py [--names a,b] [--plot docs/diagnostics/cql-doordrawer.png]
+    .venv/bin/python bench/diagnostics/cql_report.py [--names a,b] \
+        [--plot docs/diagnostics/cql-doordrawer.png]
 
 Prints, per run: success per task at every evaluated checkpoint (successes / episodes), and at
 every diagnostic point the demo-task probes (door-close = task 1, drawer-open = task 2):
@@ -22,8 +23,20 @@ SHORT = {"door-open": "DO", "door-close": "DC", "drawer-open": "WO", "drawer-clo
 
 
 def load(name: str) -> list[dict]:
+    """Records of one run; a repeated (event, step) keeps its first record (a run resumed, or
+    started twice by mistake, writes the same deterministic record again)."""
     path = DATA_DIR / f"{name}.jsonl"
-    return [json.loads(x) for x in path.read_text().splitlines() if x.strip()]
+    out, seen = [], set()
+    for x in path.read_text().splitlines():
+        if not x.strip():
+            continue
+        r = json.loads(x)
+        key = (r["event"], r.get("step"))
+        if key in seen:
+            continue
+        seen.add(key)
+        out.append(r)
+    return out
 
 
 def runs() -> list[str]:
@@ -76,6 +89,15 @@ def table(name: str) -> str:
             q = pr[t]["q_first50"]
             cells.append(f"{q['q_mean']:.1f} vs {q['ret_trunc']:.1f} / {q['ret_boot']:.1f}")
         lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "| updates | Q data | Q policy samples | Q uniform samples | CQL gap | TD loss |"
+              " entropy coef |", "|---|---|---|---|---|---|---|"]
+    for r in recs:
+        if r["event"] == "diag":
+            tr = r["train"]
+            lines.append(f"| {r['step']:,} | {tr['critic/q_mean']:.1f} | "
+                         f"{tr['critic/q_pi_mean']:.1f}"
+                         f" | {tr['critic/q_random_mean']:.1f} | {tr['critic/cql_gap']:.2f} | "
+                         f"{tr['critic/td_loss']:.2f} | {tr['alpha/entropy_coef']:.2f} |")
     end = [r for r in recs if r["event"] in ("done", "stopped")]
     if end:
         lines += ["", f"{end[-1]['event']} at {end[-1]['step']:,} updates"]
@@ -83,27 +105,52 @@ def table(name: str) -> str:
 
 
 def plot(names: list[str], path: Path) -> None:
+    """Row 1: success per task (lines offset by 1.5 points per run so equal ones stay visible).
+    Row 2: the demo-task probes per diagnostic point."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 4, figsize=(16, 3.6), sharey=True)
-    for name in names:
-        recs = [r for r in load(name) if r["event"] == "eval"]
-        steps = [r["step"] for r in recs]
-        for ax, t in zip(axes, TASKS, strict=True):
-            ax.plot(steps, [100 * r["rate"][t] for r in recs], marker="o", label=name)
-    for ax, t in zip(axes, TASKS, strict=True):
-        ax.set_title(t)
+    fig, axes = plt.subplots(2, 4, figsize=(17, 7))
+    for i, name in enumerate(names):
+        recs = load(name)
+        ev = [r for r in recs if r["event"] == "eval"]
+        dg = [r for r in recs if r["event"] == "diag"]
+        off = 1.5 * (i - (len(names) - 1) / 2)
+        for ax, t in zip(axes[0], TASKS, strict=True):
+            ax.plot([r["step"] for r in ev], [100 * r["rate"][t] + off for r in ev],
+                    marker="o", label=name)
+        x = [r["step"] for r in dg]
+        for ax, t in zip(axes[1][:2], ("1", "2"), strict=True):
+            ax.plot(x, [r["probe"][t]["contrast_start"]["diff_mean"] for r in dg], marker=".",
+                    label=name)
+        for ax, t in zip(axes[1][2:], ("1", "2"), strict=True):
+            ln = ax.plot(x, [r["probe"][t]["q_first50"]["q_mean"] for r in dg], marker=".",
+                         label=name)
+            if dg:
+                ax.axhline(dg[0]["probe"][t]["q_first50"]["ret_trunc"], ls="--", lw=0.8,
+                           color=ln[0].get_color())
+    for ax, t in zip(axes[0], TASKS, strict=True):
+        ax.set_title(f"{t}: success")
+        ax.set_ylim(-8, 108)
+        ax.set_ylabel("% of 10 episodes")
+    titles = ["door-close demo starts: Q(s,a_demo) - Q(s,pi(s))",
+              "drawer-open demo starts: Q(s,a_demo) - Q(s,pi(s))",
+              "door-close demos: mean Q steps 0-49 (dashed: return)",
+              "drawer-open demos: mean Q steps 0-49 (dashed: return)"]
+    for ax, title in zip(axes[1], titles, strict=True):
+        ax.set_title(title, fontsize=9)
+    for ax in axes[1][:2]:
+        ax.axhline(0, color="k", lw=0.6)
+    for ax in axes.flat:
         ax.set_xlabel("updates")
-        ax.set_ylim(-5, 105)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("success % (10 episodes)")
-    axes[-1].legend(fontsize=7, loc="center right")
-    fig.suptitle("door/drawer, seed 0, CQL settings screen (bench/diagnostics/cql_screen.py)")
+    axes[0][-1].legend(fontsize=7)
+    fig.suptitle("door/drawer seed 0: CQL settings screen (bench/diagnostics/cql_screen.py); "
+                 "returns use each run's own reward (shifted runs: (r-0.5)*4)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
 
 
 def main() -> None:

@@ -35,9 +35,10 @@ Single run:
     .venv/bin/python bench/diagnostics/cql_screen.py --name lag5 --set lagrange=true \\
         --set cql_alpha=5 --set lagrange_threshold=5 --steps 20000
 Queue (runs the entries of a JSON list one after another, re-reading the file between runs, so
-entries can be appended while it works; entries whose JSONL says stopped, or done at >= their steps, are skipped; raising an entry's
-steps continues it from its checkpoint):
-    nohup nice .venv/bin/python bench/diagnostics/cql_screen.py --queue bench/diagnostics/queue.json &
+entries can be appended while it works; entries whose JSONL says stopped, or done at >= their
+steps, are skipped; raising an entry's steps continues it from its checkpoint):
+    nohup nice .venv/bin/python bench/diagnostics/cql_screen.py \
+        --queue bench/diagnostics/queue.json &
     entry: {"name": "...", "method": "no-sharing", "set": {"lagrange": true}, "steps": 20000,
             "reward_shift": [0.5, 4.0], "seed": 0, "episodes": 10}
 """
@@ -59,8 +60,8 @@ import numpy as np
 import torch
 
 ROOT = Path(__file__).resolve().parents[2]
-# The code under test: this checkout, or a frozen copy of a commit (RL_CODE=/path, e.g. made with
-# `git archive HEAD | tar -x -C /path`) so that edits to the checkout cannot change a running screen.
+# The code under test: this checkout, or a frozen copy of a commit (RL_CODE=/path, e.g. made
+# with `git archive HEAD | tar -x -C /path`) so edits to the checkout cannot change a screen.
 CODE = Path(os.environ.get("RL_CODE", ROOT))
 sys.path.insert(0, str(CODE))
 

@@ -22,8 +22,8 @@ import numpy as np
 import torch
 
 ROOT = Path(__file__).resolve().parents[2]
-# The code under test: this checkout, or a frozen copy of a commit (RL_CODE=/path, e.g. made with
-# `git archive HEAD | tar -x -C /path`) so that edits to the checkout cannot change a running screen.
+# The code under test: this checkout, or a frozen copy of a commit (RL_CODE=/path, e.g. made
+# with `git archive HEAD | tar -x -C /path`) so edits to the checkout cannot change a screen.
 CODE = Path(os.environ.get("RL_CODE", ROOT))
 sys.path.insert(0, str(CODE))
 
