@@ -35,7 +35,7 @@ from benchmark.data.manifest import (
     TaskStats,
     write_manifest,
 )
-from benchmark.data.reader import check_integrity, read_metadata, read_shard
+from benchmark.data.reader import check_identity, check_integrity, read_metadata, read_shard
 from benchmark.data.spec import DatasetSpec, get_spec
 from benchmark.data.writer import write_shard
 from benchmark.errors import DatasetError
@@ -148,18 +148,18 @@ def shard_episodes(spec: DatasetSpec, plan: ShardPlan) -> Iterator[Episode]:
 def _shard_is_current(path: Path, spec: DatasetSpec) -> bool:
     """Whether an existing shard can be kept: made from this spec by this generator, and whole.
 
-    The whole file is read (chunk CRCs, metadata naming this dataset and shard), so a damaged
-    shard is regenerated, never kept and blessed into a new manifest.
+    The whole file is read once (chunk and data-section CRCs) and its metadata must name this
+    dataset and shard, so a damaged shard is regenerated, never kept and blessed into a new
+    manifest.
     """
     if not path.is_file():
         return False
     try:
-        meta = read_metadata(path)
+        meta = check_identity(path, read_metadata(path), spec.id)
         if (meta.get("spec_hash"), meta.get("generator")) != (
                 spec.hash, generator_version(spec.domain)):
             return False
         check_integrity(path)
-        read_shard(path, oracle=True, dataset_id=spec.id)
     except DatasetError:
         return False
     return True

@@ -62,6 +62,22 @@ def check_integrity(path: Path) -> None:
             raise DatasetError(f"{path}: damaged MCAP data ({type(exc).__name__}: {exc})") from exc
 
 
+def check_identity(path: Path, metadata: dict[str, str],
+                   dataset_id: str | None = None) -> dict[str, str]:
+    """`metadata` if it names the file itself (``shard``) and, when given, `dataset_id`.
+
+    Raises:
+        DatasetError: A renamed or swapped file, or a shard of another dataset.
+    """
+    if metadata.get("shard") != path.name:
+        raise DatasetError(f"{path}: its metadata names shard {metadata.get('shard')!r}, not "
+                           f"{path.name!r}: a renamed or swapped file")
+    if dataset_id is not None and metadata.get("dataset_id") != dataset_id:
+        raise DatasetError(f"{path}: a shard of dataset {metadata.get('dataset_id')!r}, not of "
+                           f"{dataset_id!r}")
+    return metadata
+
+
 def read_metadata(path: Path) -> dict[str, str]:
     """Return the ``rewardless`` metadata record, checking the schema version."""
     path = Path(path)
@@ -89,13 +105,7 @@ def read_shard(path: Path, *, oracle: bool = False, images: bool = False,
             version, of another dataset or shard name, or internally inconsistent.
     """
     path = Path(path)
-    metadata = read_metadata(path)
-    if metadata.get("shard") != path.name:
-        raise DatasetError(f"{path}: its metadata names shard {metadata.get('shard')!r}, not "
-                           f"{path.name!r}: a renamed or swapped file")
-    if dataset_id is not None and metadata.get("dataset_id") != dataset_id:
-        raise DatasetError(f"{path}: a shard of dataset {metadata.get('dataset_id')!r}, not of "
-                           f"{dataset_id!r}")
+    metadata = check_identity(path, read_metadata(path), dataset_id)
     topics = [fmt.TOPIC_EPISODE]
     if oracle:
         topics.append(fmt.TOPIC_ORACLE)

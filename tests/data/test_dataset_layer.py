@@ -210,14 +210,21 @@ def test_stale_shard_of_edited_spec_is_regenerated(fake_datasets):
     assert first.files[0].sha256 != second.files[0].sha256
 
 
-def test_get_prefers_mirror_then_regenerates(fake_datasets, tmp_path):
-    root, cache = fake_datasets
-    generate("fake/tiny-v1", out=tmp_path / "mirror")
-    publish_reference("fake/tiny-v1", root=tmp_path / "mirror")
+def _mirrored(root, mirror):
+    """fake/tiny-v1 generated into the local mirror `mirror`, its reference manifest pointing
+    there: (reference manifest path, its JSON)."""
+    generate("fake/tiny-v1", out=mirror)
+    publish_reference("fake/tiny-v1", root=mirror)
     ref_path = root / "fake/tiny-v1" / "manifest.json"
     ref = json.loads(ref_path.read_text())
-    ref["mirrors"] = [(tmp_path / "mirror").as_uri() + "/"]
+    ref["mirrors"] = [mirror.as_uri() + "/"]
     ref_path.write_text(json.dumps(ref))
+    return ref_path, ref
+
+
+def test_get_prefers_mirror_then_regenerates(fake_datasets, tmp_path):
+    root, cache = fake_datasets
+    ref_path, ref = _mirrored(root, tmp_path / "mirror")
     logs = []
     get("fake/tiny-v1", log=logs.append)
     assert any("downloaded" in line for line in logs), logs
@@ -236,12 +243,7 @@ def test_get_prefers_mirror_then_regenerates(fake_datasets, tmp_path):
 
 def test_one_file_no_mirror_has_costs_only_that_file(fake_datasets, tmp_path, monkeypatch):
     root, cache = fake_datasets
-    generate("fake/tiny-v1", out=tmp_path / "mirror")
-    publish_reference("fake/tiny-v1", root=tmp_path / "mirror")
-    ref_path = root / "fake/tiny-v1" / "manifest.json"
-    ref = json.loads(ref_path.read_text())
-    ref["mirrors"] = [(tmp_path / "mirror").as_uri() + "/"]
-    ref_path.write_text(json.dumps(ref))
+    ref_path, ref = _mirrored(root, tmp_path / "mirror")
     lost = ref["files"][1]["path"]
     (tmp_path / "mirror" / "fake/tiny-v1" / lost).unlink()  # the mirror lacks one file
     made = []
