@@ -33,8 +33,10 @@ import importlib
 import importlib.metadata
 import json
 import re
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -136,10 +138,39 @@ class Method:
         """``"module:attribute"`` of the factory (what a result file records)."""
         return f"{self.make.__module__}:{self.make.__name__}"
 
+    @property
+    def source_hash(self) -> str | None:
+        """sha256 of an outside method's source, or None for the suite's own methods.
+
+        An outside method is hashed as the whole top-level package its factory lives in (every
+        ``.py`` file under it, by relative path and content; a lone module: that file), so an
+        edit to its learner as well as to its factory makes its old results stale. The suite's
+        own packages (`OWN_PACKAGES`) are pinned by the result's ``code_version`` instead.
+        """
+        top = self.make.__module__.partition(".")[0]
+        if top in OWN_PACKAGES:
+            return None
+        module = sys.modules.get(top) or importlib.import_module(top)
+        roots = [Path(p) for p in getattr(module, "__path__", [])]
+        if roots:
+            files = sorted({(f.relative_to(r).as_posix(), f) for r in roots for f in r.rglob("*.py")
+                            if "__pycache__" not in f.parts})
+        elif getattr(module, "__file__", None):
+            files = [(Path(module.__file__).name, Path(module.__file__))]
+        else:
+            return None  # defined where no file holds it (an interactive session)
+        digest = hashlib.sha256()
+        for rel, path in files:
+            digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
+        return digest.hexdigest()
+
     def build_config(self, overrides: Mapping[str, Any] | None = None) -> Any:
         """The config: paper defaults, then `overrides`; unknown keys and wrong types are errors."""
         return configs.build(self.config, (dict(overrides or {}), f"{self.name} overrides"))
 
+
+#: Top-level packages of the suite itself: their methods are pinned by the code version, not hashed.
+OWN_PACKAGES = ("baselines", "benchmark")
 
 #: Method names: lower-case letters, digits, ``-`` and ``_``; they name results folders and table
 #: rows, so nothing else (no path separators, no markup) can be part of one.

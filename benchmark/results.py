@@ -107,6 +107,9 @@ class RunResult(_Strict):
     profile: str
     method: str
     method_target: str
+    method_source: str | None = None
+    """sha256 of an outside method's source (`benchmark.agent.Method.source_hash`); None for the
+    suite's own methods, whose code ``code_version`` names."""
     task: str | None
     seed: int
     config: dict[str, Any]
@@ -341,7 +344,35 @@ def check(result: RunResult, path: Path | None = None) -> list[Problem]:
         if now != r.config_hash:
             problems.append(Problem("stale", f"made with config {r.config_hash}, the method's "
                                              f"current config is {now}"))
+        source = method.source_hash
+        if r.method_source is not None and source != r.method_source:
+            problems.append(Problem("stale", f"made by method source {r.method_source[:12]}, "
+                                             f"the method's source is now "
+                                             f"{(source or 'unhashed')[:12]}"))
     return problems
+
+
+#: Folder under a results root where superseded result files are kept (never scored).
+HISTORY = "history"
+
+
+def move_to_history(path: Path, results_root: Path, why: str = "") -> Path:
+    """Move the result file `path` (under `results_root`) to ``history/<UTC time>/<same path>``.
+
+    A result is never overwritten or deleted by a rerun: the old file stays readable in the
+    history folder, which the tables do not score (they read ``<root>/<profile>/...`` only).
+    Returns the new path; says where it went on stderr.
+    """
+    import datetime as dt
+    import sys
+
+    path, root = Path(path), Path(results_root)
+    stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S%fZ")
+    dest = root / HISTORY / stamp / path.resolve().relative_to(root.resolve())
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    path.replace(dest)
+    print(f"{path}: kept as {dest}" + (f" ({why})" if why else ""), file=sys.stderr)
+    return dest
 
 
 def check_file(path: Path) -> tuple[RunResult | None, list[Problem]]:

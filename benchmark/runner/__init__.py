@@ -13,9 +13,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from benchmark.runner.plan import RunSpec, pending, plan
+from benchmark.runner.plan import RunSpec, pending, plan, replaced
 
-__all__ = ["RunSpec", "execute", "pending", "plan"]
+__all__ = ["RunSpec", "execute", "pending", "plan", "replaced"]
 
 
 def __getattr__(name: str) -> Any:

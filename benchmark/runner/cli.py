@@ -80,10 +80,19 @@ def run(
     ray: Ray = False,
     ray_address: RayAddress = None,
     results: Results = None,
+    force: Annotated[bool, typer.Option(
+        "--force", help="Rerun runs whose existing result is stale or invalid; the old file is "
+                        "kept under <results>/history/.")] = False,
 ) -> None:
-    """Plan the runs and execute the missing ones (finished runs are skipped, others resume)."""
+    """Plan the runs and execute the missing ones (finished runs are skipped, others resume).
+
+    A run whose result file exists but is stale (the protocol, config or method source changed)
+    or invalid is not rerun without ``--force``: the command names those files and exits with
+    status 2. With ``--force`` each is moved to ``<results>/history/<UTC time>/`` when its
+    replacement is written, so no result is ever lost.
+    """
     from benchmark.results import load_result, task_score
-    from benchmark.runner import execute, pending, plan
+    from benchmark.runner import execute, pending, plan, replaced
 
     results = paths.results_root(results)
     suites = _split(suite) or paper_suites()
@@ -94,6 +103,13 @@ def run(
         runs += plan(profile, [s], ms, seeds=seed_list, tasks=_split(tasks))
     todo = pending(runs, results)
     typer.echo(f"{len(runs)} runs planned, {len(runs) - len(todo)} done, {len(todo)} to run")
+    old = replaced(todo, results)
+    if old and not force:
+        for r, problems in old:
+            typer.echo(f"{r.result_path(results)}: " + "; ".join(map(str, problems)), err=True)
+        typer.echo(f"{len(old)} existing result file(s) above would be replaced; rerun with "
+                   "--force to keep them under history/ and run again", err=True)
+        raise typer.Exit(2)
     problems = fetch_datasets(profile, sorted({r.suite for r in todo}))
     for problem in problems:
         typer.echo(f"dataset unavailable: {problem}", err=True)
@@ -170,7 +186,7 @@ def reproduce(
     failed = None
     try:
         run(profile=profile, suite=None, methods=None, seeds=None, tasks=None, workers=workers,
-            threads=None, ray=ray, ray_address=ray_address, results=results)
+            threads=None, ray=ray, ray_address=ray_address, results=results, force=False)
     except Exception as err:  # render what exists, then report the failure
         failed = err
     tables(profile=profile, results=results, out=None, curves=True)

@@ -41,6 +41,7 @@ from benchmark.results import (
     EpisodeRecord,
     RunResult,
     TaskEval,
+    move_to_history,
     write_result,
 )
 from benchmark.runner.plan import RunSpec
@@ -192,7 +193,8 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
 
     result = RunResult(
         schema_version=1, suite=spec.suite, profile=spec.profile, method=spec.method,
-        method_target=spec.target, task=spec.task, seed=spec.seed,
+        method_target=spec.target, method_source=method.source_hash, task=spec.task,
+        seed=spec.seed,
         config=config_to_dict(config), config_hash=config_hash(config),
         protocol=protocol.to_dict(), protocol_hash=protocol.hash, datasets=refs,
         code_version=provenance.code_version(), packages=dict(provenance.package_versions()),
@@ -201,6 +203,8 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         started_at=started, finished_at=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         checkpoints=records,
     )
+    if out_path.exists():  # a rerun keeps what it replaces (the CLI refuses without --force)
+        move_to_history(out_path, results_root, "replaced by a rerun")
     write_result(result, out_path)
     ckpt_path.unlink(missing_ok=True)
     return out_path

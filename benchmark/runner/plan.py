@@ -12,7 +12,7 @@ from pathlib import Path
 
 from benchmark import protocol as protocol_mod
 from benchmark.agent import load_method
-from benchmark.results import check_file, result_path
+from benchmark.results import Problem, check_file, result_path
 
 
 @dataclass(frozen=True, order=True)
@@ -98,3 +98,19 @@ def is_done(run: RunSpec, results_root: Path) -> bool:
 def pending(runs: Sequence[RunSpec], results_root: Path) -> list[RunSpec]:
     """The runs whose results are missing (finished runs are skipped)."""
     return [r for r in runs if not is_done(r, results_root)]
+
+
+def replaced(runs: Sequence[RunSpec], results_root: Path) -> list[tuple[RunSpec, list[Problem]]]:
+    """The runs whose result file exists but is not valid and current, with its problems.
+
+    Running them replaces a file (moved to the results' history, `benchmark.results.
+    move_to_history`), so the command line asks for ``--force`` first.
+    """
+    out = []
+    for r in runs:
+        path = r.result_path(results_root)
+        if path.exists():
+            problems = check_file(path)[1]
+            if problems:
+                out.append((r, problems))
+    return out
