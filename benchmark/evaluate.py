@@ -8,7 +8,10 @@ the policy sees only the observation and the task name - never ``info`` (which c
 Actions are checked before they reach the simulator (`checked_action`): an action that is not a
 finite array of the action space's shape ends its episode at once as a failure (a policy that
 outputs garbage scores 0, and says so on stderr); a finite action outside the action box is clipped
-to it, as Meta-World's own envs do. An exception raised by the policy is not caught: it fails the
+to it, as Meta-World's own envs do. An episode in which the simulation goes unstable (MuJoCo's
+bad position/velocity/acceleration warnings, after which MuJoCo would silently reset the scene;
+`make_env` puts every env behind `benchmark.envs.sim.StabilityGuard`) ends there as a failure,
+whatever it reached before: a blown-up scene never scores. An exception raised by the policy is not caught: it fails the
 run with its traceback, since it is a bug, not a score.
 """
 
@@ -24,6 +27,7 @@ import numpy as np
 import torch
 
 from benchmark import envs
+from benchmark.envs import sim
 from benchmark.protocol import ANY_STEP, Protocol
 
 #: A policy as evaluation sees it: (observation, task) -> action.
@@ -53,7 +57,8 @@ class EpisodeOutcome:
 def make_env(protocol: Protocol, task: str | None = None) -> gym.Env:
     """The protocol's evaluation env (one per run: MuJoCo model compilation is slow)."""
     envs.get(protocol.domain)  # the domain is registered, and with it its gymnasium id
-    return gym.make(protocol.env_id, task=task or protocol.tasks[0], images=protocol.images)
+    env = gym.make(protocol.env_id, task=task or protocol.tasks[0], images=protocol.images)
+    return sim.guard(env)
 
 
 def evaluate(
@@ -91,12 +96,22 @@ def evaluate(
                     first, t = None, t - 1
                     break
                 obs, _, terminated, truncated, info = env.step(action)
+                if info.get("unstable"):
+                    warnings.warn(f"task {task}, reset seed {seed}, step {t - 1}: the simulation "
+                                  "went unstable; the episode ends as a failure",
+                                  UnstableSimulationWarning, stacklevel=2)
+                    first = None
+                    break
                 if first is None and bool(info["success"]):
                     first = t - 1
                 if terminated or truncated:
                     break
             outcomes.append(EpisodeOutcome(int(seed), first is not None, t, first))
     return outcomes
+
+
+class UnstableSimulationWarning(UserWarning):
+    """An episode ended as a failure because the simulator went unstable (`benchmark.envs.sim`)."""
 
 
 class InvalidActionWarning(UserWarning):

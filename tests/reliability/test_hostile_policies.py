@@ -65,3 +65,36 @@ def test_a_policy_that_raises_fails_the_run(env):
 
     with pytest.raises(RuntimeError, match="bug in the method"):
         evaluate(broken, env, "left", [1_000_000_000])
+
+
+
+def _blow_up_at(env, step):
+    """A policy that idles, then corrupts the simulator's velocities (the injected instability)."""
+    count = {"t": 0}
+
+    def policy(obs, task):
+        count["t"] += 1
+        if count["t"] == step:
+            env.unwrapped.data.qvel[:] = 1e30
+        return np.zeros(4, np.float32)
+
+    return policy
+
+
+def test_an_unstable_simulation_never_resets_into_a_success():
+    from benchmark import protocol
+    from benchmark.evaluate import UnstableSimulationWarning, make_env
+
+    env = make_env(protocol.get("doordrawer", "smoke"), "drawer-close")
+    env.reset(seed=3)
+    for _ in range(4):
+        env.step(np.zeros(4))
+    env.unwrapped.data.qvel[:] = 1e30  # MuJoCo auto-resets the scene: the drawer closes again
+    _, _, _, truncated, info = env.step(np.zeros(4))
+    assert env.unwrapped.successes()[3]  # unguarded, this step would count as drawer-close
+    assert info["unstable"] and truncated
+    assert not info["success"] and not info["successes"].any()
+
+    with pytest.warns(UnstableSimulationWarning, match="went unstable"):
+        (out,) = evaluate(_blow_up_at(env, 5), env, "drawer-close", [3])
+    assert not out.success and out.length == 5
