@@ -150,8 +150,7 @@ class DemoProbe:
         self.data, self.agent = data, agent
 
     def _norm(self, actions: np.ndarray) -> np.ndarray:
-        a = self.agent
-        return ((actions - a.offset) / a.scale).astype(np.float32) if a._normalise else actions
+        return self.agent.actions.to_unit(actions).astype(np.float32)
 
     def _contrast(self, rows: np.ndarray) -> dict[str, float]:
         learner = self.agent.learner
