@@ -11,8 +11,8 @@ outputs garbage scores 0, and says so on stderr); a finite action outside the ac
 to it, as Meta-World's own envs do. An episode in which the simulation goes unstable (MuJoCo's
 bad position/velocity/acceleration warnings, after which MuJoCo would silently reset the scene;
 `make_env` puts every env behind `benchmark.envs.sim.StabilityGuard`) ends there as a failure,
-whatever it reached before: a blown-up scene never scores. An exception raised by the policy is not caught: it fails the
-run with its traceback, since it is a bug, not a score.
+whatever it reached before: a blown-up scene never scores. An exception raised by the policy is
+not caught: it fails the run with its traceback, since it is a bug, not a score.
 """
 
 from __future__ import annotations

@@ -9,9 +9,6 @@ seed, one column per task.
 from __future__ import annotations
 
 import contextlib
-import importlib.util
-import sys
-import types
 import warnings
 from dataclasses import dataclass
 
@@ -20,19 +17,7 @@ from scipy import stats as sps
 
 
 def _import_rliable():
-    """Import rliable even where ``arch``'s top-level import breaks under pandas 3.
-
-    arch 7.2's ``arch/__init__`` imports its univariate models, which call a pandas decorator
-    whose signature pandas 3 changed; rliable only needs ``arch.bootstrap``. When the top-level
-    import fails we register the bare ``arch`` package so ``arch.bootstrap`` imports on its own.
-    """
-    try:
-        import arch  # noqa: F401
-    except TypeError:
-        spec = importlib.util.find_spec("arch")
-        pkg = types.ModuleType("arch")
-        pkg.__path__ = list(spec.submodule_search_locations)
-        sys.modules["arch"] = pkg
+    """The modules of rliable, imported on first use (they pull in arch and pandas)."""
     from rliable import library, metrics
 
     return library, metrics
