@@ -672,3 +672,33 @@ def test_a_flooding_mirror_is_read_only_up_to_the_manifest_size(serve, tmp_path)
     flood = serve(floods)
     dest = fetch_file([flood.url], tmp_path / "f.bin", sha256=SHA, size=len(PAYLOAD))
     assert dest.stat().st_size == len(PAYLOAD) and dest.read_bytes() == PAYLOAD
+
+
+PORTAL = b"<!doctype html><html><body>Please log in to the hotel Wi-Fi</body></html>\n"
+
+
+def captive_portal(handler: BaseHTTPRequestHandler, mirror: Mirror, n: int) -> None:
+    """200 OK with an HTML login page in place of the file, whatever was asked (a Wi-Fi portal)."""
+    handler.send_response(200)
+    handler.send_header("Content-Type", "text/html")
+    handler.send_header("Content-Length", str(len(PORTAL)))
+    handler.end_headers()
+    handler.wfile.write(PORTAL)
+
+
+def test_an_html_page_served_as_200_is_not_the_file_and_the_next_mirror_serves(serve, tmp_path):
+    portal, ok = serve(captive_portal), serve(good)
+    dest = fetch_file([portal.url, ok.url], tmp_path / "f.bin", sha256=SHA, size=len(PAYLOAD))
+    assert dest.read_bytes() == PAYLOAD
+    assert len(portal.requests) == 1  # not retried: a wrong size is not a transient fault
+    assert ok.ranges == [None]  # the page's bytes were never resumed from
+
+
+def test_an_html_page_alone_fails_naming_the_file_and_keeps_nothing(serve, tmp_path):
+    portal = serve(captive_portal)
+    with pytest.raises(DownloadError, match="f.bin") as err:
+        fetch_file([portal.url], tmp_path / "f.bin", sha256=SHA, size=len(PAYLOAD))
+    assert portal.url in str(err.value)
+    assert not (tmp_path / "f.bin").exists()
+    partial = tmp_path / "f.bin.partial"
+    assert not partial.exists() or PORTAL not in partial.read_bytes()
