@@ -97,6 +97,29 @@ def parse(text: str | View) -> View:
     )
 
 
+def for_run(name: str, task: str | None = None) -> View:
+    """The view a method declaring `name` (`benchmark.agent.VIEWS`) gets in a run on `task`.
+
+    ``labeled_task`` labels only `task`'s own rows; in a multi-task run (`task` None) it means
+    ``labeled``. The runner and `benchmark.make_env_and_dataset` both ask this, so a script sees
+    exactly what a method declaring the same view is handed.
+
+    Raises:
+        ValueError: `name` is not one of ``unlabeled, labeled_task, labeled, oracle``.
+    """
+    if name == "unlabeled":
+        return Unlabeled()
+    if name == "labeled_task":
+        return Labeled(task)
+    if name == "labeled":
+        return Labeled()
+    if name == "oracle":
+        return Oracle()
+    raise ValueError(
+        f"unknown method view {name!r}; use unlabeled, labeled_task, labeled or oracle"
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class Transitions:
     """A dataset as contiguous arrays, ready for a replay buffer.

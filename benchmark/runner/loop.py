@@ -50,14 +50,9 @@ from benchmark.runner.plan import RunSpec
 def load_data(method: Method, protocol: Protocol, task: str | None) -> tuple[Any, Any, list]:
     """Load what the method's `DataRequest` grants: (transitions, success examples, refs)."""
     request = method.data
-    if request.view == "unlabeled":
-        view, name = views.unlabeled(), "unlabeled"
-    elif request.view == "labeled_task" and task is not None:
-        view, name = views.labeled(task), f"labeled({task})"
-    elif request.view in ("labeled", "labeled_task"):
-        view, name = views.labeled(), "labeled"
-    else:
-        view, name = views.oracle(), "oracle"
+    view = views.for_run(request.view, task)
+    # The name results record (kept as first written: "labeled(door-open)", not "labeled:...").
+    name = f"labeled({view.task})" if isinstance(view, views.Labeled) and view.task else str(view)
     data = load(protocol.dataset_id, view=view, images=protocol.images)
     refs = [DatasetRef(id=protocol.dataset_id, sha256=_content_id(protocol.dataset_id), view=name)]
     examples = None
