@@ -46,8 +46,8 @@ OutOption = Annotated[
 ]
 
 
-def _fail(exc: RewardlessError) -> None:
-    console.print(f"[red]error:[/red] {exc}")
+def _fail(exc: RewardlessError | ValueError) -> None:
+    console.print(f"[red]error:[/red] {exc}", highlight=False, soft_wrap=True)
     raise typer.Exit(2)
 
 
@@ -260,6 +260,45 @@ def datasets_montage(
         console.print(f"montage written to {save_montage(dataset_id, target, root=out)}")
     except RewardlessError as exc:
         _fail(exc)
+
+
+@datasets_app.command("export")
+def datasets_export(
+    dataset_id: str,
+    format: Annotated[str, typer.Option("--format", help="npz or minari.")],
+    view: Annotated[
+        str, typer.Option(help="unlabeled, labeled, labeled:TASK or oracle.")
+    ] = "labeled",
+    out: Annotated[Path | None, typer.Option(
+        "--out", help="npz: the folder to write into (default: the working directory). minari: "
+        "the Minari datasets root (default: $MINARI_DATASETS_PATH, else ~/.minari/datasets).")
+    ] = None,
+    images: Annotated[bool, typer.Option(help="Include the image frames (npz).")] = False,
+    force: Annotated[bool, typer.Option(help="Replace an export of the same name.")] = False,
+    cache: Annotated[Path | None, typer.Option(
+        help="Data cache root holding the dataset (default: $REWARDLESS_DATA).")] = None,
+) -> None:
+    """Write a dataset's view for other libraries: a D4RL-style .npz or a Minari dataset.
+
+    npz: <ns>-<name>-<view>-vN.npz (observations, actions, rewards, next_observations,
+    terminals, timeouts, task_ids, ...) and a .json sidecar naming the dataset, its content
+    sha256, the view and the Rewardless version. minari: the dataset
+    rewardless/<ns>/<name>-<view>-vN (minari.load_dataset). Rewards are NaN where the view carries
+    no label. The dataset must be in the cache (`rewardless datasets get ID`).
+    """
+    from benchmark.export import export
+
+    try:
+        done = export(dataset_id, format, view=view, out=out, images=images, root=cache,
+                      force=force)
+    except (RewardlessError, ValueError) as exc:
+        _fail(exc)
+    console.print(f"{dataset_id} ({view}): {done.episodes:,} episodes, {done.transitions:,} "
+                  f"transitions -> {done.path}", highlight=False, soft_wrap=True)
+    if done.format == "minari":
+        console.print(f"load it with minari.load_dataset({done.name!r})"
+                      + ("" if out is None else f" and MINARI_DATASETS_PATH={out}"),
+                      highlight=False, soft_wrap=True)
 
 
 #: Exceptions that mean "the user asked for something that does not exist or is malformed":

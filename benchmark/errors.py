@@ -7,7 +7,7 @@ Programming errors (a wrong argument type, an impossible value) stay `TypeError`
 
 from __future__ import annotations
 
-__all__ = ["CacheDirError", "DatasetError", "DownloadError", "RewardlessError"]
+__all__ = ["CacheDirError", "DatasetError", "DownloadError", "ExportError", "RewardlessError"]
 
 
 class RewardlessError(Exception):
@@ -24,3 +24,7 @@ class DownloadError(RewardlessError):
 
 class CacheDirError(RewardlessError):
     """The data cache directory cannot be created, read or written."""
+
+
+class ExportError(RewardlessError):
+    """A dataset cannot be exported: unknown format, unwritable output, an export in the way."""

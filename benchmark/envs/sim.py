@@ -37,8 +37,16 @@ def instability_count(data: mujoco.MjData) -> int:
     return sum(int(data.warning[w].number) for w in INSTABILITY_WARNINGS)
 
 
-class StabilityGuard(gym.Wrapper):
-    """Ends an episode, with no success, at the first step where the simulation went unstable."""
+class StabilityGuard(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Ends an episode, with no success, at the first step where the simulation went unstable.
+
+    It records its (empty) constructor arguments, so an env spec that names it (``env.spec``
+    of a guarded env, as a Minari export stores) can be made again with ``gym.make(spec)``.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
 
     def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
         """Step the env; mark the step ``unstable`` (no success, truncated) if MuJoCo diverged."""
