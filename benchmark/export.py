@@ -151,6 +151,8 @@ def export(
                           "exported")
     parsed = views.parse(view)
     name = export_name(dataset_id, parsed)
+    if isinstance(parsed, views.Labeled) and parsed.task not in (None, *spec.tasks):
+        raise DatasetError(f"{dataset_id}: unknown task {parsed.task!r}; tasks: {spec.tasks}")
     if images and not spec.images:
         raise ExportError(f"{dataset_id} has no images; export it without --images")
     if images and format == "minari":
