@@ -34,6 +34,7 @@ from benchmark.agent import (
 from benchmark.data import dataset_dir, load, views
 from benchmark.data.manifest import MANIFEST_NAME, read_manifest
 from benchmark.evaluate import evaluate_protocol, make_env
+from benchmark.processes import keep_freed_memory
 from benchmark.protocol import Protocol
 from benchmark.results import (
     CheckpointRecord,
@@ -119,6 +120,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     Returns:
         The path of the written result file.
     """
+    keep_freed_memory()  # large activation buffers are reused, not faulted in every update
     if threads is not None:
         torch.set_num_threads(threads)
     work_root = paths.runs_root(work_root)
