@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -39,8 +40,9 @@ def paper_values() -> dict:
     return tomllib.loads(PAPER_VALUES.read_text())
 
 
-def column_samples(coll: Collection, col: Column, method: str) -> tuple[np.ndarray, int] | str:
-    """Per-seed scores for one cell and the protocol's seed count, or the reason there are none."""
+def column_samples(coll: Collection, col: Column,
+                   method: str) -> tuple[np.ndarray, tuple[int, ...], int] | str:
+    """A cell's per-seed scores, their seeds and the protocol's seed count, or why not."""
     if col.suite in UNAVAILABLE:
         return UNAVAILABLE[col.suite]
     if col.suite not in protocol_mod.suites():
@@ -54,13 +56,13 @@ def column_samples(coll: Collection, col: Column, method: str) -> tuple[np.ndarr
         return NOT_RUN
     p = protocol_mod.get(col.suite, coll.profile)
     if col.task is not None:
-        vals = [s[col.task] for s in by_seed.values() if col.task in s]
+        got = {k: s[col.task] for k, s in by_seed.items() if col.task in s}
     else:
-        vals = [float(np.mean([s[t] for t in p.tasks])) for s in by_seed.values()
-                if all(t in s for t in p.tasks)]
-    if not vals:
+        got = {k: float(np.mean([s[t] for t in p.tasks])) for k, s in by_seed.items()
+               if all(t in s for t in p.tasks)}
+    if not got:
         return NOT_RUN
-    return np.asarray(vals), len(p.seeds)
+    return np.asarray(list(got.values())), tuple(got), len(p.seeds)
 
 
 def _num(v: float, unit: str) -> str:
@@ -78,32 +80,90 @@ def _paper(value: object, unit: str) -> str:
     return f"{value:.1f}" if unit == "percent" else f"{value:.2f}"
 
 
-def cell_text(coll: Collection, spec: TableSpec, col: Column, method: str, paper: dict) -> str:
-    """``ours ± CI (paper)``, or ``<reason> (paper)``."""
+@dataclass(frozen=True)
+class Cell:
+    """One table cell, as every renderer (Markdown, LaTeX, the site) shows it.
+
+    Attributes:
+        suite, method: Whose results fill it.
+        task: The task, or None for the mean over the suite's tasks (per seed).
+        unit: The table's unit (``"fraction"`` or ``"percent"``).
+        ours: Mean over seeds with its 95% percentile-bootstrap interval, or None.
+        reason: Why `ours` is None (not run, stale, ...), else None.
+        paper: The published value as printed, or ``"-"``.
+        seeds: The seeds that have a score for this cell (empty when `ours` is None).
+        expected: The protocol's number of seeds (0 when the suite has no protocol).
+    """
+
+    suite: str
+    method: str
+    task: str | None
+    unit: str
+    ours: stats.Interval | None
+    reason: str | None
+    paper: str
+    seeds: tuple[int, ...] = ()
+    expected: int = 0
+
+    @property
+    def interval_text(self) -> str:
+        """``mean [low, high]`` in the table's unit, or the reason there is no score."""
+        if self.ours is None:
+            return str(self.reason)
+        ci, unit = self.ours, self.unit
+        return f"{_num(ci.value, unit)} [{_num(ci.low, unit)}, {_num(ci.high, unit)}]"
+
+    @property
+    def missing_seeds(self) -> str:
+        """``" [k/n seeds]"`` when fewer seeds than the protocol's have a score, else ``""``."""
+        if self.ours is None or len(self.seeds) >= self.expected:
+            return ""
+        return f" [{len(self.seeds)}/{self.expected} seeds]"
+
+    @property
+    def text(self) -> str:
+        """``ours [CI] (paper) [k/n seeds]``, or ``<reason> (paper)``: the Markdown/LaTeX cell."""
+        return f"{self.interval_text} ({self.paper}){self.missing_seeds}"
+
+
+def cell(coll: Collection, spec: TableSpec, col: Column, method: str, paper: dict) -> Cell:
+    """The cell of `method` in column `col` of table `spec` (`paper`: `paper_values`)."""
     ref = _paper(paper.get(spec.id, {}).get(method, {}).get(col.key), spec.unit)
     got = column_samples(coll, col, method)
+    base = {"suite": col.suite, "method": method, "task": col.task, "unit": spec.unit,
+            "paper": ref}
     if isinstance(got, str):
-        return f"{got} ({ref})"
-    vals, expected = got
-    ci = stats.bootstrap_ci(vals)
-    text = (f"{_num(ci.value, spec.unit)} [{_num(ci.low, spec.unit)}, {_num(ci.high, spec.unit)}]"
-            f" ({ref})")
-    if len(vals) < expected:
-        text += f" [{len(vals)}/{expected} seeds]"
-    return text
+        return Cell(**base, ours=None, reason=got)
+    vals, seeds, expected = got
+    return Cell(**base, ours=stats.bootstrap_ci(vals), reason=None, seeds=seeds,
+                expected=expected)
 
 
-def table_grid(coll: Collection, spec: TableSpec, paper: dict) -> tuple[list[str], list[list[str]]]:
-    """(header, rows) of a table in its paper's orientation."""
+def cell_text(coll: Collection, spec: TableSpec, col: Column, method: str, paper: dict) -> str:
+    """``ours ± CI (paper)``, or ``<reason> (paper)``."""
+    return cell(coll, spec, col, method, paper).text
+
+
+Row = tuple[str, list[Cell]]
+
+
+def table_cells(coll: Collection, spec: TableSpec, paper: dict) -> tuple[list[str], list[Row]]:
+    """(header, [(row label, cells)]) of a table in its paper's orientation."""
     if spec.methods_as_rows:
         header = ["Method", *[c.label for c in spec.columns]]
-        rows = [[label, *[cell_text(coll, spec, c, m, paper) for c in spec.columns]]
+        rows = [(label, [cell(coll, spec, c, m, paper) for c in spec.columns])
                 for m, label in spec.methods]
     else:
         header = ["Task", *[label for _, label in spec.methods]]
-        rows = [[c.label, *[cell_text(coll, spec, c, m, paper) for m, _ in spec.methods]]
+        rows = [(c.label, [cell(coll, spec, c, m, paper) for m, _ in spec.methods])
                 for c in spec.columns]
     return header, rows
+
+
+def table_grid(coll: Collection, spec: TableSpec, paper: dict) -> tuple[list[str], list[list[str]]]:
+    """(header, rows) of a table in its paper's orientation, as text."""
+    header, rows = table_cells(coll, spec, paper)
+    return header, [[label, *[c.text for c in cells]] for label, cells in rows]
 
 
 def to_markdown(title: str, header: list[str], rows: list[list[str]], note: str) -> str:
@@ -216,19 +276,22 @@ def _interval(i: stats.Interval) -> str:
     return f"{i.value:.2f} [{i.low:.2f}, {i.high:.2f}]"
 
 
-def leaderboard_grid(coll: Collection, suite: str) -> tuple[list[str], list[list[str]]]:
-    """Every method with results on `suite` (papers' methods or not), tasks + average."""
+def leaderboard_cells(coll: Collection, suite: str) -> tuple[list[str], list[Row]]:
+    """Every method with results on `suite` (papers' methods or not): tasks + average cells."""
     p = protocol_mod.get(suite, coll.profile)
     cols = [Column(t, t, suite, t) for t in p.tasks] + [Column("average", "average", suite, None)]
     spec = TableSpec(id=f"leaderboard_{suite}", title="", paper="-", unit="fraction",
                      methods=(), columns=tuple(cols), methods_as_rows=True)
     header = ["Method", *[c.label for c in cols]]
-    rows = []
-    for s, m in sorted(coll.runs):
-        if s == suite:
-            rows.append([m, *[cell_text(coll, spec, c, m, {}).replace(" (-)", "")
-                              for c in cols]])
+    rows = [(m, [cell(coll, spec, c, m, {}) for c in cols]) for s, m in sorted(coll.runs)
+            if s == suite]
     return header, rows
+
+
+def leaderboard_grid(coll: Collection, suite: str) -> tuple[list[str], list[list[str]]]:
+    """`leaderboard_cells` as text (no paper values: most methods have none)."""
+    header, rows = leaderboard_cells(coll, suite)
+    return header, [[m, *[c.interval_text + c.missing_seeds for c in cells]] for m, cells in rows]
 
 
 def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TABLES_ROOT,

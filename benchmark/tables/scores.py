@@ -1,18 +1,21 @@
 """The score layer: tidy score records from validated results, which every renderer reads.
 
-`collect` reads every result file of one profile, asks `benchmark.results.check` about each (the
-one answer to "valid and current?"), sets stale and rejected files aside, and turns the rest into
-`Score` records, one per (suite, method, task, seed, checkpoint), holding raw counts. Tables,
-findings, aggregates and learning curves are renderers of those records; none reads a result file
-itself.
+`collect` reads every result file of one profile under one or more roots (each a `Source` with an
+origin label: the suite's own results, or one outside submission), asks `benchmark.results.check`
+about each (the one answer to "valid and current?"), sets stale and rejected files aside, and
+turns the rest into `Score` records, one per (suite, method, task, seed, checkpoint), holding raw
+counts. Tables, findings, aggregates, learning curves and the site are renderers of those records;
+none reads a result file itself.
 """
 
 from __future__ import annotations
 
 import sys
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -25,6 +28,23 @@ from benchmark.results import (
     scored_steps,
     successes,
 )
+
+#: Where a result came from: the results root (``leaderboard/results``: reference baselines and
+#: methods run here), or an outside submission (``leaderboard/submissions/<method>/``).
+Origin = Literal["results", "submission"]
+
+
+@dataclass(frozen=True)
+class Source:
+    """A root of ``<profile>/<suite>/<method>/...`` result files and where its results came from.
+
+    Attributes:
+        root: The folder holding ``<profile>/`` folders.
+        origin: ``"results"`` or ``"submission"``.
+    """
+
+    root: Path
+    origin: Origin = "results"
 
 
 @dataclass(frozen=True)
@@ -72,6 +92,8 @@ class Collection:
         scores: Every `Score` of those results.
         stale: (suite, method) pairs with results made under another protocol or config.
         rejected: Files that failed `check` for any other reason, with their problems.
+        origins: (suite, method) -> the `Source.origin` its results came from.
+        files: (suite, method, task, seed) of each result in `runs` -> the file it was read from.
     """
 
     profile: str
@@ -79,6 +101,12 @@ class Collection:
     scores: list[Score] = field(default_factory=list)
     stale: set[tuple[str, str]] = field(default_factory=set)
     rejected: dict[Path, list[Problem]] = field(default_factory=dict)
+    origins: dict[tuple[str, str], Origin] = field(default_factory=dict)
+    files: dict[tuple[str, str, str | None, int], Path] = field(default_factory=dict)
+
+    def file_of(self, result: RunResult) -> Path:
+        """The file `result` (one of `runs`) was read from."""
+        return self.files[(result.suite, result.method, result.task, result.seed)]
 
     def seed_scores(self, suite: str, method: str) -> dict[int, dict[str, float]]:
         """Seed -> task -> success rate over the scored checkpoints x evaluation episodes."""
@@ -107,34 +135,57 @@ class Collection:
         return {seed: sorted(points) for seed, points in sorted(out.items())}
 
 
-def collect(results_root: Path, profile: str, *, strict: bool = True) -> Collection:
-    """Every valid, current result of `profile` under `results_root`, as score records.
+def _sources(roots: Path | str | Source | Sequence[Path | str | Source]) -> list[Source]:
+    """`roots` as a list of `Source`s (a bare path is the ``results`` origin)."""
+    if isinstance(roots, (str, Path, Source)):
+        roots = [roots]
+    return [r if isinstance(r, Source) else Source(Path(r)) for r in roots]
 
-    A file filed under another profile, or failing `check` for a reason other than staleness, is
-    never scored: with `strict` (the tables) it is an error naming every such file and its
-    problems; otherwise it is listed in `Collection.rejected` and on stderr.
+
+def collect(roots: Path | str | Source | Sequence[Path | str | Source], profile: str, *,
+            strict: bool = True) -> Collection:
+    """Every valid, current result of `profile` under `roots`, as score records.
+
+    `roots` is one results root or several `Source`s (the suite's results and each submission).
+    A file filed under another profile, one whose run (suite, method, task, seed) another root
+    already supplied, a method whose results come from two origins, or a file failing `check`
+    for a reason other than staleness is never scored: with `strict` (the tables) it is an error
+    naming every such file and its problems; otherwise it is listed in `Collection.rejected` and
+    on stderr.
 
     Raises:
         ResultError: `strict` and some file was rejected.
     """
     runs: dict[tuple[str, str], list[RunResult]] = defaultdict(list)
     coll = Collection(profile, {})
-    for path in sorted((Path(results_root) / profile).rglob("seed*.json")):
-        result, problems = check_file(path)
-        if result is not None and result.profile != profile:
-            problems = [*problems, Problem("path", f"profile {result.profile!r} filed under "
-                                                   f"{profile!r}")]
-        if result is not None and problems and all(p.code == "stale" for p in problems):
-            coll.stale.add((result.suite, result.method))
-            continue
-        if problems:
-            coll.rejected[path] = problems
-            if not strict:
-                print(f"{path}: rejected: " + "; ".join(map(str, problems)), file=sys.stderr)
-            continue
-        assert result is not None
-        runs[(result.suite, result.method)].append(result)
-        coll.scores.extend(records(result))
+    seen = coll.files
+    for source in _sources(roots):
+        for path in sorted((Path(source.root) / profile).rglob("seed*.json")):
+            result, problems = check_file(path)
+            if result is not None and result.profile != profile:
+                problems = [*problems, Problem("path", f"profile {result.profile!r} filed under "
+                                                       f"{profile!r}")]
+            if result is not None and not problems:
+                key = (result.suite, result.method)
+                run = (*key, result.task, result.seed)
+                if run in seen:
+                    problems = [Problem("path", f"the same run as {seen[run]}")]
+                elif coll.origins.get(key, source.origin) != source.origin:
+                    problems = [Problem("name", f"{result.method!r} already has results of "
+                                                f"origin {coll.origins[key]!r}")]
+            if result is not None and problems and all(p.code == "stale" for p in problems):
+                coll.stale.add((result.suite, result.method))
+                continue
+            if problems:
+                coll.rejected[path] = problems
+                if not strict:
+                    print(f"{path}: rejected: " + "; ".join(map(str, problems)), file=sys.stderr)
+                continue
+            assert result is not None
+            seen[(result.suite, result.method, result.task, result.seed)] = path
+            coll.origins[(result.suite, result.method)] = source.origin
+            runs[(result.suite, result.method)].append(result)
+            coll.scores.extend(records(result))
     coll.runs = dict(runs)
     if strict and coll.rejected:
         raise ResultError("results that cannot be scored:\n" + "\n".join(
