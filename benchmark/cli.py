@@ -27,6 +27,10 @@ datasets_app = typer.Typer(
     help="List, generate, download and verify datasets.", no_args_is_help=True
 )
 app.add_typer(datasets_app, name="datasets")
+leaderboard_app = typer.Typer(help="Build the static leaderboard site.", no_args_is_help=True)
+app.add_typer(leaderboard_app, name="leaderboard")
+submit_app = typer.Typer(help="Check and add outside submissions.", no_args_is_help=True)
+app.add_typer(submit_app, name="submit")
 
 
 def _mount_runner() -> None:
@@ -260,6 +264,91 @@ def datasets_montage(
         console.print(f"montage written to {save_montage(dataset_id, target, root=out)}")
     except RewardlessError as exc:
         _fail(exc)
+
+
+ResultsOption = Annotated[Path | None, typer.Option(
+    "--results", help="Results root; default: $REWARDLESS_RESULTS, or leaderboard/results in a "
+                      "checkout, or ./rewardless/results.")]
+SubmissionsOption = Annotated[Path | None, typer.Option(
+    "--submissions", help="Submissions root; default: $REWARDLESS_SUBMISSIONS, or "
+                          "leaderboard/submissions in a checkout, or ./rewardless/submissions.")]
+SiteOption = Annotated[Path | None, typer.Option(
+    "--out", help="Site folder; default: $REWARDLESS_SITE, or leaderboard/site in a checkout, "
+                  "or ./rewardless/site.")]
+
+
+def _build_site(results: Path | None, submissions: Path | None, out: Path | None) -> int:
+    """Build the site; report where; 1 when some result files were left out, else 0."""
+    from benchmark import paths
+    from benchmark.tables.site import build
+
+    site = paths.site_root(out)
+    built = build(paths.results_root(results), site, paths.submissions_root(submissions))
+    typer.echo(f"wrote {len(built.files)} files; open {site / 'index.html'}")
+    for path, problems in sorted(built.rejected.items()):
+        typer.echo(f"{path}: rejected: " + "; ".join(map(str, problems)), err=True)
+    return 1 if built.rejected else 0
+
+
+@leaderboard_app.command("build")
+def leaderboard_build(
+    results: ResultsOption = None,
+    submissions: SubmissionsOption = None,
+    out: SiteOption = None,
+) -> None:
+    """Render the static leaderboard site from validated results and submissions only.
+
+    One page per suite and profile (sortable leaderboard, learning curves, provenance), the
+    paper tables beside the published values, and the scores as JSON. A result file that fails
+    `benchmark.results.check` is named and left out; the command then exits with status 1.
+    """
+    code = _build_site(results, submissions, out)
+    if code:
+        raise typer.Exit(code)
+
+
+def _report_bundle(path: Path) -> str:
+    """Print every problem of the bundle at `path`, one line each; exit 2 if any; its method."""
+    from benchmark.submission import check_bundle, result_files
+
+    meta, problems = check_bundle(path)
+    for p in problems:
+        typer.echo(f"{path / p.file if p.file != '.' else path}: {p.message}", err=True)
+    if problems or meta is None:
+        typer.echo(f"{path}: {len(problems)} problem(s); nothing was added", err=True)
+        raise typer.Exit(2)
+    typer.echo(f"{path}: ok, {len(result_files(path))} result files of {meta.method!r}")
+    return meta.method
+
+
+@submit_app.command("check")
+def submit_check(
+    path: Annotated[Path, typer.Argument(help="The bundle: submission.toml + result files.")],
+) -> None:
+    """Check a submission bundle: every result valid and current, metadata complete.
+
+    Each problem is one line naming its file; exit status 2 if there is any.
+    """
+    _report_bundle(path)
+
+
+@submit_app.command("add")
+def submit_add(
+    path: Annotated[Path, typer.Argument(help="The bundle: submission.toml + result files.")],
+    submissions: SubmissionsOption = None,
+    results: ResultsOption = None,
+    out: SiteOption = None,
+) -> None:
+    """Check a bundle, copy it to <submissions>/<method>/ (atomically), rebuild the site."""
+    from benchmark import paths
+    from benchmark.submission import add
+
+    _report_bundle(path)
+    dest = add(path, paths.submissions_root(submissions), paths.results_root(results))
+    typer.echo(f"added {dest}")
+    code = _build_site(results, submissions, out)
+    if code:
+        raise typer.Exit(code)
 
 
 #: Exceptions that mean "the user asked for something that does not exist or is malformed":

@@ -9,6 +9,8 @@ to itself in ``site-packages``. An argument beats its environment variable, whic
     results      $REWARDLESS_RESULTS  leaderboard/results   ./rewardless/results
     tables       $REWARDLESS_TABLES   leaderboard/tables    ./rewardless/tables
     checkpoints  $REWARDLESS_RUNS     runs/checkpoints      ./rewardless/checkpoints
+    submissions  $REWARDLESS_SUBMISSIONS  leaderboard/submissions  ./rewardless/submissions
+    site         $REWARDLESS_SITE     leaderboard/site      ./rewardless/site
 
 Dataset specs, cards and reference manifests are read from the checkout's ``datasets/`` or, in a
 wheel, from the same files shipped as the package data ``rewardless_datasets`` (``setup.py`` maps
@@ -32,6 +34,8 @@ OUTPUT_DIR = "rewardless"
 RESULTS_VAR = "REWARDLESS_RESULTS"
 TABLES_VAR = "REWARDLESS_TABLES"
 RUNS_VAR = "REWARDLESS_RUNS"
+SUBMISSIONS_VAR = "REWARDLESS_SUBMISSIONS"
+SITE_VAR = "REWARDLESS_SITE"
 
 
 def checkout() -> Path | None:
@@ -84,3 +88,13 @@ def tables_root(override: str | os.PathLike[str] | None = None) -> Path:
 def runs_root(override: str | os.PathLike[str] | None = None) -> Path:
     """Root of the resumable run checkpoints (see the module docstring)."""
     return _root(override, RUNS_VAR, ("runs", "checkpoints"), "checkpoints")
+
+
+def submissions_root(override: str | os.PathLike[str] | None = None) -> Path:
+    """Root of the accepted outside submissions, one ``<method>/`` bundle each."""
+    return _root(override, SUBMISSIONS_VAR, ("leaderboard", "submissions"), "submissions")
+
+
+def site_root(override: str | os.PathLike[str] | None = None) -> Path:
+    """Where ``rewardless leaderboard build`` writes the static site (rebuilt, not committed)."""
+    return _root(override, SITE_VAR, ("leaderboard", "site"), "site")

@@ -17,7 +17,10 @@ REPO = Path(__file__).resolve().parents[1]
 CHECKOUT_IDS = spec_mod.available_ids()
 ROOTS = [(paths.results_root, paths.RESULTS_VAR, ("leaderboard", "results"), "results"),
          (paths.tables_root, paths.TABLES_VAR, ("leaderboard", "tables"), "tables"),
-         (paths.runs_root, paths.RUNS_VAR, ("runs", "checkpoints"), "checkpoints")]
+         (paths.runs_root, paths.RUNS_VAR, ("runs", "checkpoints"), "checkpoints"),
+         (paths.submissions_root, paths.SUBMISSIONS_VAR, ("leaderboard", "submissions"),
+          "submissions"),
+         (paths.site_root, paths.SITE_VAR, ("leaderboard", "site"), "site")]
 
 
 @pytest.fixture(autouse=True)

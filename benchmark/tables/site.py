@@ -1,0 +1,531 @@
+"""The leaderboard as a static site: HTML, CSS, JSON and a little vanilla JS, from the score layer.
+
+`build` renders, for every profile that has results, one page per suite (a sortable per-task
+leaderboard, learning curves as inline SVG, and the provenance of every run one click from each
+cell), one page of the paper tables (ours beside the published values) and a JSON file of the
+scores; an index links them. Numbers come from `benchmark.tables.scores.collect` and the cells
+`benchmark.tables.render` computes for the Markdown tables; nothing here reads a result file.
+Reference baselines (installed `rewardless.methods` entry points), outside submissions
+(``leaderboard/submissions/<method>/``) and other outside methods run here are labelled
+differently. Profiles are never mixed on a page, and every number says its profile.
+
+The output references nothing outside itself (no CDN, no web fonts): it can be opened from disk.
+It holds no time stamp, so the same results build the same bytes; it is written to a temporary
+folder beside `out` and renamed into place, so a reader never sees half a site.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+import re
+import shutil
+import tempfile
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+from benchmark import protocol as protocol_mod
+from benchmark.results import Problem, RunResult, result_path
+from benchmark.tables.render import Cell, leaderboard_cells, paper_values, table_cells
+from benchmark.tables.scores import Collection, Source, collect
+from benchmark.tables.specs import TABLES
+
+#: What a method is, as the site labels it.
+REFERENCE = "reference"
+SUBMISSION = "submission"
+OUTSIDE = "outside"
+KIND_TEXT = {
+    REFERENCE: "reference baseline (installed with rewardless)",
+    SUBMISSION: "submission (leaderboard/submissions/, checked by rewardless submit check)",
+    OUTSIDE: "outside method run with this checkout (not a submission)",
+}
+
+#: A file in every built site; a folder without it is never replaced by `build`.
+MARKER = ".rewardless-site"
+
+PROFILE_NOTES = {
+    "smoke": "smoke checks the plumbing in minutes: its numbers mean nothing.",
+    "cpu": "cpu: state-based, reduced training steps and (where configured) smaller networks.",
+    "paper": "paper: the papers' settings.",
+}
+
+#: Line colours of the learning curves (colour-blind safe, Okabe-Ito then Tol).
+COLOURS = ("#0072b2", "#e69f00", "#009e73", "#cc79a7", "#56b4e9", "#d55e00", "#f0e442",
+           "#000000", "#882255", "#44aa99", "#999933", "#aa4499")
+
+STYLE = """\
+:root { color-scheme: light; --fg: #1b1b1b; --muted: #5a5a5a; --line: #d0d0d0; }
+body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; color: var(--fg);
+       margin: 1.5rem auto; max-width: 78rem; padding: 0 1rem; line-height: 1.4; }
+h1 { font-size: 1.5rem; } h2 { font-size: 1.2rem; margin-top: 2rem; } h3 { font-size: 1rem; }
+a { color: #0b5cad; }
+.profile { display: inline-block; padding: 0 .4em; border-radius: .3em; background: #223a5e;
+           color: #fff; font-size: .8em; font-weight: 600; }
+.warning { border-left: 4px solid #d55e00; background: #fdf0e6; padding: .4rem .8rem; }
+table { border-collapse: collapse; margin: .6rem 0; font-size: .85rem; }
+th, td { border: 1px solid var(--line); padding: .25rem .5rem; text-align: left;
+         vertical-align: top; }
+th { background: #f2f2f2; }
+th[data-sort] { cursor: pointer; user-select: none; }
+th[data-sort]::after { content: " \\2195"; color: var(--muted); }
+th[aria-sort="ascending"]::after { content: " \\2191"; color: var(--fg); }
+th[aria-sort="descending"]::after { content: " \\2193"; color: var(--fg); }
+td.num { font-variant-numeric: tabular-nums; white-space: nowrap; }
+td.none { color: var(--muted); font-style: italic; }
+.paper { color: var(--muted); }
+.badge { display: inline-block; font-size: .75em; padding: 0 .35em; border-radius: .3em;
+         margin-left: .3em; border: 1px solid; }
+.badge.reference { color: #224; border-color: #88a; background: #eef; }
+.badge.submission { color: #630; border-color: #c90; background: #fff3cc; }
+.badge.outside { color: #444; border-color: #999; background: #f4f4f4; }
+tr.submission td { background: #fffbea; }
+tr.outside td { background: #fafafa; }
+.prov { border: 1px solid var(--line); padding: .3rem .8rem; margin: .8rem 0; }
+.prov:target { outline: 3px solid #e69f00; }
+.curves { display: flex; flex-wrap: wrap; gap: .8rem; }
+.legend { list-style: none; padding: 0; display: flex; flex-wrap: wrap; gap: .8rem;
+          font-size: .85rem; }
+.swatch { vertical-align: middle; margin-right: .3em; }
+code, .mono { font-family: ui-monospace, "DejaVu Sans Mono", monospace; font-size: .85em; }
+small, .muted { color: var(--muted); }
+"""
+
+SCRIPT = """\
+"use strict";
+// Sortable tables: click (or Enter on) a header with data-sort to sort by that column.
+// Numeric columns sort by each cell's data-value; cells without one (not run) stay last.
+(function () {
+  function key(cell, kind) {
+    if (kind === "number") {
+      const v = parseFloat(cell.dataset.value);
+      return Number.isNaN(v) ? null : v;
+    }
+    return cell.textContent.trim().toLowerCase();
+  }
+  function sortBy(table, th, col) {
+    const kind = th.dataset.sort;
+    const current = th.getAttribute("aria-sort");
+    const first = kind === "number" ? "descending" : "ascending";
+    const dir = current === null ? first : (current === "ascending" ? "descending" : "ascending");
+    for (const other of table.tHead.rows[0].cells) other.removeAttribute("aria-sort");
+    th.setAttribute("aria-sort", dir);
+    const sign = dir === "ascending" ? 1 : -1;
+    const body = table.tBodies[0];
+    const rows = Array.from(body.rows).map((row, i) => ({ row, i, k: key(row.cells[col], kind) }));
+    rows.sort((a, b) => {
+      if (a.k === null || b.k === null) return (a.k === null) - (b.k === null) || a.i - b.i;
+      if (a.k < b.k) return -sign;
+      if (a.k > b.k) return sign;
+      return a.i - b.i;
+    });
+    for (const r of rows) body.appendChild(r.row);
+  }
+  for (const table of document.querySelectorAll("table.sortable")) {
+    Array.from(table.tHead.rows[0].cells).forEach((th, col) => {
+      if (!th.hasAttribute("data-sort")) return;
+      th.tabIndex = 0;
+      const go = () => sortBy(table, th, col);
+      th.addEventListener("click", go);
+      th.addEventListener("keydown", (e) => {
+        if (e.key === "Enter" || e.key === " ") { e.preventDefault(); go(); }
+      });
+    });
+  }
+})();
+"""
+
+
+def esc(value: object) -> str:
+    """`value` as text safe inside HTML element content and quoted attributes."""
+    return html.escape(str(value), quote=True)
+
+
+def slug(name: str) -> str:
+    """A string usable in an ``id`` and a file name: lower-case letters, digits, ``-``, ``_``."""
+    return re.sub(r"[^a-z0-9_-]", "-", str(name).lower()) or "-"
+
+
+def _http_url(value: str | None) -> str | None:
+    """`value` if it is an http(s) URL (the only links the site makes from metadata), else None."""
+    return value if value and re.match(r"^https?://[^\s<>\"']+$", value) else None
+
+
+def kind_of(coll: Collection, suite: str, method: str) -> str:
+    """`REFERENCE`, `SUBMISSION` or `OUTSIDE` for the results of (suite, method)."""
+    from benchmark.agent import methods
+
+    if coll.origins.get((suite, method)) == "submission":
+        return SUBMISSION
+    return REFERENCE if method in methods() else OUTSIDE
+
+
+def badge(kind: str) -> str:
+    """The label shown beside a method name."""
+    return f'<span class="badge {esc(kind)}" title="{esc(KIND_TEXT[kind])}">{esc(kind)}</span>'
+
+
+def _page(title: str, profile: str | None, body: str, depth: int) -> str:
+    up = "../" * depth
+    head = f' <span class="profile">profile {esc(profile)}</span>' if profile else ""
+    warn = (f'<p class="warning">{esc(PROFILE_NOTES[profile])}</p>'
+            if profile == "smoke" else "")
+    return (
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+        # No network at view time: nothing but this site's own files may load.
+        "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'self'; "
+        "img-src 'self' data:; style-src 'self'; script-src 'self'\">\n"
+        f"<title>{esc(title)}{' (' + esc(profile) + ')' if profile else ''}</title>\n"
+        f"<link rel=\"stylesheet\" href=\"{up}style.css\">\n</head>\n<body>\n"
+        f"<nav><a href=\"{up}index.html\">Rewardless leaderboard</a></nav>\n"
+        f"<h1>{esc(title)}{head}</h1>\n{warn}\n{body}\n"
+        f"<script src=\"{up}sort.js\"></script>\n</body>\n</html>\n"
+    )
+
+
+def _fraction(value: float) -> str:
+    return f"{value:.2f}"
+
+
+def _cell_td(c: Cell, profile: str, href: str | None, paper: bool) -> str:
+    """A numeric ``<td>``: the interval (and the published value), linked to its provenance."""
+    if c.ours is None:
+        text = esc(c.reason) + (f' <span class="paper">(paper {esc(c.paper)})</span>'
+                                if paper else "")
+        return f'<td class="none" data-profile="{esc(profile)}">{text}</td>'
+    seeds = ",".join(map(str, c.seeds))
+    title = (f"profile {profile}; mean over seeds {seeds} of each seed's success rate over the "
+             "scored checkpoints; 95% percentile-bootstrap interval over seeds"
+             + (f"; only {len(c.seeds)} of the protocol's {c.expected} seeds" if c.missing_seeds
+                else "") + "; click for provenance")
+    inner = f'<span class="ours">{esc(c.interval_text)}</span>{esc(c.missing_seeds)}'
+    if href:
+        inner = f'<a href="{esc(href)}">{inner}</a>'
+    if paper:
+        inner += f' <span class="paper">(paper {esc(c.paper)})</span>'
+    return (f'<td class="num" data-value="{c.ours.value!r}" data-profile="{esc(profile)}" '
+            f'data-seeds="{esc(seeds)}" title="{esc(title)}">{inner}</td>')
+
+
+def curve_svg(coll: Collection, suite: str, task: str, methods: list[str],
+              colours: dict[str, str], kinds: dict[str, str]) -> str:
+    """An inline SVG of `task`'s learning curves: mean success over seeds per checkpoint."""
+    p = protocol_mod.get(suite, coll.profile)
+    w, h, left, right, top, bottom = 300, 180, 34, 10, 22, 28
+    x_max = max(p.train_steps, 1)
+
+    def x(step: float) -> float:
+        return left + (w - left - right) * step / x_max
+
+    def y(rate: float) -> float:
+        return top + (h - top - bottom) * (1 - rate)
+
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" '
+        f'viewBox="0 0 {w} {h}" role="img" class="curve" data-task="{esc(task)}" '
+        f'aria-label="{esc(f"learning curves of {task} on {suite}, profile {coll.profile}")}">',
+        f"<title>{esc(f'{task}: success rate per checkpoint (profile {coll.profile})')}</title>",
+        f'<rect x="{x(p.scored_steps[0] - p.checkpoint_every / 2):.1f}" y="{top}" '
+        f'width="{x(p.train_steps) - x(p.scored_steps[0] - p.checkpoint_every / 2):.1f}" '
+        f'height="{h - top - bottom}" fill="#eeeeee"><title>scored checkpoints</title></rect>',
+        f'<text x="{w / 2}" y="14" text-anchor="middle" font-size="12">{esc(task)} '
+        f'({esc(coll.profile)})</text>',
+    ]
+    for rate in (0.0, 0.5, 1.0):
+        parts.append(f'<line x1="{left}" x2="{w - right}" y1="{y(rate):.1f}" y2="{y(rate):.1f}" '
+                     'stroke="#cccccc" stroke-width="0.5"/>')
+        parts.append(f'<text x="{left - 4}" y="{y(rate) + 4:.1f}" text-anchor="end" '
+                     f'font-size="10">{rate:.1f}</text>')
+    parts.append(f'<text x="{x(0)}" y="{h - 14}" font-size="10">0</text>')
+    parts.append(f'<text x="{x(x_max)}" y="{h - 14}" text-anchor="end" font-size="10">'
+                 f'{x_max} steps</text>')
+    for method in methods:
+        by_step: dict[int, list[float]] = defaultdict(list)
+        for points in coll.curves(suite, method, task).values():
+            for step, rate in points:
+                by_step[step].append(rate)
+        if not by_step:
+            continue
+        pts = [(s, sum(v) / len(v), len(v)) for s, v in sorted(by_step.items())]
+        dash = ' stroke-dasharray="5 3"' if kinds[method] != REFERENCE else ""
+        line = " ".join(f"{x(s):.1f},{y(r):.1f}" for s, r, _ in pts)
+        parts.append(f'<polyline points="{line}" fill="none" stroke="{colours[method]}" '
+                     f'stroke-width="1.6"{dash}><title>{esc(method)}</title></polyline>')
+        for s, r, n in pts:
+            tip = f"{method}, step {s}: {r:.2f} (mean of {n} seeds, profile {coll.profile})"
+            parts.append(f'<circle cx="{x(s):.1f}" cy="{y(r):.1f}" r="2.2" '
+                         f'fill="{colours[method]}"><title>{esc(tip)}</title></circle>')
+    parts.append("</svg>")
+    return "\n".join(parts)
+
+
+def _hardware(result: RunResult) -> str:
+    return ", ".join(f"{k} {v}" for k, v in sorted(result.hardware.items()))
+
+
+def _provenance(coll: Collection, suite: str, method: str, kind: str,
+                meta: dict[str, dict[str, str | None]]) -> str:
+    """The runs behind every cell of (suite, method): seeds, code, data, hardware, profile."""
+    runs = sorted(coll.runs[(suite, method)], key=lambda r: (r.task or "", r.seed))
+    origin = "submissions/" + method if kind == SUBMISSION else "results"
+    out = [f'<section class="prov" id="prov-{slug(method)}">',
+           f"<h3>{esc(method)} {badge(kind)} <small>provenance, profile "
+           f"{esc(coll.profile)}</small></h3>"]
+    if kind == SUBMISSION and method in meta:
+        m = meta[method]
+        url = _http_url(m.get("url"))
+        contact = m.get("contact") or ""
+        contact_html = (f'<a href="{esc(contact)}">{esc(contact)}</a>' if _http_url(contact)
+                        else esc(contact))
+        out.append(f"<p>{esc(m.get('description') or '')}<br>contact: {contact_html}"
+                   + (f'; code: <a href="{esc(url)}">{esc(url)}</a>' if url else "") + "</p>")
+    out.append("<table><thead><tr><th>task</th><th>seed</th><th>profile</th>"
+               "<th>score (scored checkpoints)</th><th>code version</th><th>method source</th>"
+               "<th>datasets (content id)</th><th>hardware</th><th>diverged</th>"
+               "<th>file</th></tr></thead><tbody>")
+    seed_scores = coll.seed_scores(suite, method)
+    for r in runs:
+        tasks = [r.task] if r.task else list(r.protocol["tasks"])
+        score = "; ".join(f"{t} {_fraction(seed_scores[r.seed][t])}" for t in tasks
+                          if t in seed_scores.get(r.seed, {}))
+        data = "<br>".join(f'{esc(d.id)} <span class="mono" title="sha256 {esc(d.sha256)}">'
+                           f"{esc(d.sha256[:16])}</span> ({esc(d.view)})" for d in r.datasets)
+        source = (f'<span class="mono" title="sha256 {esc(r.method_source)}">'
+                  f"{esc(r.method_source[:16])}</span>" if r.method_source else "-")
+        path = f"{origin}/{result_path(Path(), r.profile, r.suite, r.method, r.task, r.seed)}"
+        out.append(
+            f'<tr id="run-{slug(method)}-{slug(r.task or "all")}-seed{r.seed}">'
+            f"<td>{esc(r.task or 'all tasks')}</td><td>{r.seed}</td><td>{esc(r.profile)}</td>"
+            f"<td>{esc(score)}</td><td class=\"mono\">{esc(r.code_version)}</td>"
+            f"<td>{source}</td><td>{data}</td><td>{esc(_hardware(r))}; torch threads "
+            f"{r.torch_threads}</td><td>{esc(r.diverged_at if r.diverged_at else '-')}</td>"
+            f'<td class="mono">{esc(path)}</td></tr>')
+    out.append("</tbody></table></section>")
+    return "\n".join(out)
+
+
+def suite_page(coll: Collection, suite: str, meta: dict[str, dict[str, str | None]]) -> str:
+    """The page of one suite at one profile: leaderboard, curves, provenance."""
+    profile = coll.profile
+    p = protocol_mod.get(suite, profile)
+    header, rows = leaderboard_cells(coll, suite)
+    kinds = {m: kind_of(coll, suite, m) for m, _ in rows}
+    body = [f"<p>{esc(p.domain)} domain; {len(p.tasks)} tasks; protocol {esc(p.hash)}: "
+            f"{p.train_steps} training steps, the final {p.scored_checkpoints} checkpoints "
+            f"scored, {p.eval_episodes} evaluation episodes per task and checkpoint, seeds "
+            f"{esc(','.join(map(str, p.seeds)))}. Success rate (fraction), mean over seeds "
+            "[95% percentile-bootstrap interval over seeds]. Click a column header to sort, a "
+            "number for the runs behind it.</p>",
+            "<h2>Leaderboard</h2>",
+            f'<table class="sortable board" id="board" data-profile="{esc(profile)}" '
+            f'data-suite="{esc(suite)}"><caption>{esc(suite)}, profile {esc(profile)}'
+            "</caption><thead><tr>"
+            f'<th data-sort="text">{esc(header[0])}</th><th data-sort="text">kind</th>'
+            + "".join(f'<th data-sort="number" data-column="{esc(h)}">{esc(h)}</th>'
+                      for h in header[1:])
+            + "</tr></thead><tbody>"]
+    for method, cells in rows:
+        kind = kinds[method]
+        body.append(f'<tr class="{esc(kind)}" data-method="{esc(method)}">'
+                    f"<td>{esc(method)}</td><td>{badge(kind)}</td>"
+                    + "".join(_cell_td(c, profile, f"#prov-{slug(method)}", paper=False)
+                              for c in cells) + "</tr>")
+    body.append("</tbody></table>")
+    stale = sorted(m for s, m in coll.stale if s == suite and (s, m) not in coll.runs)
+    if stale:
+        body.append(f"<p class=\"muted\">Stale results, not scored (rerun them): "
+                    f"{esc(', '.join(stale))}.</p>")
+    methods = [m for m, _ in rows]
+    colours = {m: COLOURS[i % len(COLOURS)] for i, m in enumerate(methods)}
+    body.append("<h2>Learning curves</h2><p>Mean success rate over seeds at each checkpoint; "
+                "grey: the scored checkpoints; dashed: not a reference baseline.</p>")
+    body.append('<ul class="legend">' + "".join(
+        f'<li><svg class="swatch" width="18" height="6" aria-hidden="true"><rect width="18" '
+        f'height="6" fill="{colours[m]}"/></svg>{esc(m)}'
+        f"{badge(kinds[m])}</li>" for m in methods) + "</ul>")
+    body.append('<div class="curves">' + "".join(
+        curve_svg(coll, suite, t, methods, colours, kinds) for t in p.tasks) + "</div>")
+    body.append("<h2>Provenance</h2>")
+    body += [_provenance(coll, suite, m, kinds[m], meta) for m in methods]
+    return _page(f"{suite}", profile, "\n".join(body), depth=1)
+
+
+def tables_page(coll: Collection, paper: dict) -> str:
+    """The paper tables at one profile: ours beside the published values."""
+    profile = coll.profile
+    body = ["<p>Cells: ours, mean over seeds [95% percentile-bootstrap interval over seeds] at "
+            f"profile {esc(profile)}, then the paper's published value (mean ± its 95% CI). "
+            "Scores use the final checkpoints fixed by the protocol, never the best one.</p>"]
+    for spec in TABLES:
+        header, rows = table_cells(coll, spec, paper)
+        unit = "success rate in %" if spec.unit == "percent" else "success rate (fraction)"
+        body.append(f'<h2 id="{slug(spec.id)}">{esc(spec.paper)}: {esc(spec.title)}</h2>')
+        body.append(f'<table class="paper-table" data-table="{esc(spec.id)}"><caption>'
+                    f"{esc(unit)}; profile {esc(profile)}</caption><thead><tr>"
+                    + "".join(f"<th>{esc(h)}</th>" for h in header) + "</tr></thead><tbody>")
+        for label, cells in rows:
+            tds = []
+            for c in cells:
+                href = (f"{slug(c.suite)}.html#prov-{slug(c.method)}"
+                        if (c.suite, c.method) in coll.runs else None)
+                tds.append(_cell_td(c, profile, href, paper=True))
+            body.append(f"<tr><th>{esc(label)}</th>{''.join(tds)}</tr>")
+        body.append("</tbody></table>")
+    return _page("Paper tables", profile, "\n".join(body), depth=1)
+
+
+def scores_json(coll: Collection) -> str:
+    """The site's numbers as JSON: per suite and method, its kind, per-seed scores and cells."""
+    out: dict = {"profile": coll.profile, "suites": {}}
+    for suite in sorted({s for s, _ in coll.runs}):
+        header, rows = leaderboard_cells(coll, suite)
+        entry: dict = {"tasks": list(protocol_mod.get(suite, coll.profile).tasks), "methods": {}}
+        for method, cells in rows:
+            entry["methods"][method] = {
+                "kind": kind_of(coll, suite, method),
+                "seed_scores": {str(k): v for k, v in coll.seed_scores(suite, method).items()},
+                "cells": {h: None if c.ours is None else {
+                    "mean": c.ours.value, "low": c.ours.low, "high": c.ours.high,
+                    "seeds": list(c.seeds)} for h, c in zip(header[1:], cells, strict=True)},
+            }
+        out["suites"][suite] = entry
+    return json.dumps(out, indent=1, sort_keys=True) + "\n"
+
+
+def _index(colls: list[Collection], meta: dict[str, dict[str, str | None]]) -> str:
+    body = ["<p>Offline RL without rewards: every number below is recomputed from validated "
+            "result files (<code>benchmark.results.check</code>) through the score layer. "
+            "Profiles are never mixed on a page. "
+            + "".join(f"{badge(k)} {esc(KIND_TEXT[k])}. " for k in KIND_TEXT) + "</p>"]
+    if not colls:
+        body.append("<p>No results yet.</p>")
+    for coll in colls:
+        profile = coll.profile
+        body.append(f'<h2 id="profile-{slug(profile)}">Profile '
+                    f'<span class="profile">{esc(profile)}</span></h2>')
+        body.append(f"<p>{esc(PROFILE_NOTES.get(profile, ''))}</p>")
+        suites = sorted({s for s, _ in coll.runs})
+        items = []
+        for suite in suites:
+            kinds = [kind_of(coll, suite, m) for s, m in coll.runs if s == suite]
+            counts = ", ".join(f"{kinds.count(k)} {k}" for k in KIND_TEXT if kinds.count(k))
+            items.append(f'<li><a href="{esc(slug(profile))}/{esc(slug(suite))}.html">'
+                         f"{esc(suite)}</a> ({esc(counts)})</li>")
+        items.append(f'<li><a href="{esc(slug(profile))}/tables.html">paper tables</a>, ours '
+                     "beside the published values</li>")
+        items.append(f'<li><a href="{esc(slug(profile))}/scores.json">scores.json</a> (the '
+                     "numbers of these pages)</li>")
+        body.append("<ul>" + "".join(items) + "</ul>")
+        if coll.rejected:
+            body.append("<h3>Rejected result files (not scored)</h3><ul>" + "".join(
+                f"<li><code>{esc(path)}</code>: {esc('; '.join(map(str, problems)))}</li>"
+                for path, problems in sorted(coll.rejected.items())) + "</ul>")
+    if meta:
+        body.append("<h2>Submissions</h2><ul>")
+        for method, m in sorted(meta.items()):
+            body.append(f"<li>{esc(method)} {badge(SUBMISSION)}: {esc(m.get('description'))} "
+                        f"<small>contact {esc(m.get('contact'))}</small></li>")
+        body.append("</ul>")
+    return _page("Rewardless leaderboard", None, "\n".join(body), depth=0)
+
+
+def sources(results_root: Path, submissions_root: Path | None) -> list[Source]:
+    """The results root and every submission folder under `submissions_root`, as `Source`s."""
+    out = [Source(Path(results_root), "results")]
+    if submissions_root is not None and Path(submissions_root).is_dir():
+        out += [Source(d, "submission") for d in sorted(Path(submissions_root).iterdir())
+                if d.is_dir() and not d.name.startswith(".")]
+    return out
+
+
+def submission_meta(submissions_root: Path | None) -> dict[str, dict[str, str | None]]:
+    """Method -> the shown fields of each accepted submission's metadata (unreadable: skipped)."""
+    from benchmark.submission import SubmissionError, load_meta
+
+    out: dict[str, dict[str, str | None]] = {}
+    if submissions_root is None or not Path(submissions_root).is_dir():
+        return out
+    for d in sorted(Path(submissions_root).iterdir()):
+        if d.is_dir() and not d.name.startswith("."):
+            try:
+                m = load_meta(d)
+            except SubmissionError:
+                continue  # its results still show, as an outside method without metadata
+            out[m.method] = {"description": m.description, "contact": m.contact, "url": m.url}
+    return out
+
+
+def render_site(colls: list[Collection], meta: dict[str, dict[str, str | None]]) -> dict[str, str]:
+    """Relative path -> content of every file of the site for these collections."""
+    files = {"index.html": _index(colls, meta), "style.css": STYLE, "sort.js": SCRIPT,
+             MARKER: "Built by `rewardless leaderboard build`; rebuilt from results, not edited.\n"}
+    paper = paper_values()
+    for coll in colls:
+        base = slug(coll.profile)
+        for suite in sorted({s for s, _ in coll.runs}):
+            files[f"{base}/{slug(suite)}.html"] = suite_page(coll, suite, meta)
+        files[f"{base}/tables.html"] = tables_page(coll, paper)
+        files[f"{base}/scores.json"] = scores_json(coll)
+    return files
+
+
+@dataclass(frozen=True)
+class SiteBuild:
+    """What `build` wrote and which result files it left out.
+
+    Attributes:
+        files: Every file of the site, under its folder.
+        rejected: Result files `benchmark.results.check` rejected (any profile), with problems.
+    """
+
+    files: list[Path]
+    rejected: dict[Path, list[Problem]]
+
+
+def build(results_root: Path, out: Path, submissions_root: Path | None = None) -> SiteBuild:
+    """Render the site of every profile's results (and submissions) into `out`, atomically.
+
+    Args:
+        results_root: Root of ``<profile>/<suite>/<method>/...`` result files.
+        out: The site folder; replaced as a whole (it must be a previous site or absent).
+        submissions_root: Folder of accepted submissions (``<method>/<profile>/...``), or None.
+
+    Returns:
+        The files written and the result files left out (they are listed on the index too).
+
+    Raises:
+        FileExistsError: `out` exists, is not empty and is not a site this function built.
+    """
+    out = Path(out)
+    if out.exists() and any(out.iterdir()) and not (out / MARKER).is_file():
+        raise FileExistsError(f"{out}: not a site built by rewardless (no {MARKER}); refusing "
+                              "to replace it: choose an empty or new folder")
+    roots = sources(results_root, submissions_root)
+    colls = []
+    for profile in protocol_mod.PROFILES:
+        coll = collect(roots, profile, strict=False)
+        if coll.runs or coll.rejected:
+            colls.append(coll)
+    files = render_site(colls, submission_meta(submissions_root))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".partial"))
+    try:
+        for rel, text in files.items():
+            path = tmp / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text, encoding="utf-8")
+        os.chmod(tmp, 0o755)  # mkdtemp's 0700 would hide the site from a web server's user
+        old = None
+        if out.exists():
+            old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".old"))
+            out.replace(old / "site")
+        tmp.replace(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+    rejected = {path: problems for coll in colls for path, problems in coll.rejected.items()}
+    return SiteBuild([out / rel for rel in files], rejected)
