@@ -178,6 +178,7 @@ def _page(title: str, profile: str | None, body: str, depth: int) -> str:
         "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'self'; "
         "img-src 'self' data:; style-src 'self'; script-src 'self'\">\n"
         f"<title>{esc(title)}{' (' + esc(profile) + ')' if profile else ''}</title>\n"
+        "<link rel=\"icon\" href=\"data:,\">\n"  # else browsers ask the server for favicon.ico
         f"<link rel=\"stylesheet\" href=\"{up}style.css\">\n</head>\n<body>\n"
         f"<nav><a href=\"{up}index.html\">Rewardless leaderboard</a></nav>\n"
         f"<h1>{esc(title)}{head}</h1>\n{warn}\n{body}\n"

@@ -1,0 +1,155 @@
+"""The static site: built from the score layer only, and working in a real headless Chromium."""
+
+import functools
+import json
+import os
+import re
+import shutil
+import threading
+from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+
+import numpy as np
+import pytest
+from cdp import Browser, chromium_binary
+from site_runs import OUTSIDE
+
+from benchmark.submission import add
+from benchmark.tables.scores import collect
+from benchmark.tables.site import MARKER, build, sources
+
+#: Where a screenshot for the docs is also written when set (``docs/site-screenshot.png``).
+SCREENSHOT_VAR = "REWARDLESS_SITE_SCREENSHOT"
+
+
+@pytest.fixture
+def site(results, bundle, tmp_path):
+    subs = tmp_path / "submissions"
+    add(bundle, subs, results)
+    out = tmp_path / "site"
+    built = build(results, out, subs)
+    assert built.rejected == {}
+    coll = collect(sources(results, subs), "smoke")
+    return out, coll
+
+
+def test_numbers_are_the_score_layers(site):
+    out, coll = site
+    data = json.loads((out / "smoke" / "scores.json").read_text())
+    methods = data["suites"]["toy"]["methods"]
+    assert {m: v["kind"] for m, v in methods.items()} == {
+        "bc": "reference", "random": "reference", OUTSIDE: "submission"}
+    for method, entry in methods.items():
+        seeds = coll.seed_scores("toy", method)
+        assert entry["seed_scores"] == {str(k): v for k, v in seeds.items()}
+        for task in data["suites"]["toy"]["tasks"]:
+            assert entry["cells"][task]["mean"] == float(np.mean([s[task] for s in
+                                                                  seeds.values()]))
+    page = (out / "smoke" / "toy.html").read_text()
+    assert 'class="submission" data-method="success-filtered-bc"' in page
+    assert "&lt;b&gt;only&lt;/b&gt;" in page and "<b>only</b>" not in page  # escaped
+    numbers = re.findall(r'<td class="num"[^>]*>', page)
+    assert numbers and all('data-profile="smoke"' in td for td in numbers)
+    assert not (out / "cpu").exists()  # no cpu results: no cpu pages, never a mix
+
+
+def test_the_site_is_self_contained_reproducible_and_replaced_whole(site, results, tmp_path):
+    out, _ = site
+    texts = {p.relative_to(out): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    for rel, raw in texts.items():
+        text = raw.decode()
+        assert not re.search(r'(src|href)="(https?:)?//', text.replace(
+            'href="https://example.org/', "")), rel  # only the submitter's own links
+        assert "@import" not in text and "url(" not in text, rel
+    again = build(results, tmp_path / "again", tmp_path / "submissions")
+    assert {p.relative_to(tmp_path / "again"): p.read_bytes() for p in again.files} == texts
+    build(results, out, None)  # replaced as a whole: the submission's rows are gone
+    assert OUTSIDE not in (out / "smoke" / "toy.html").read_text()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".site")] == []
+    other = tmp_path / "documents"
+    other.mkdir()
+    (other / "thesis.tex").write_text("keep me")
+    with pytest.raises(FileExistsError, match=MARKER):
+        build(results, other, None)
+    assert (other / "thesis.tex").read_text() == "keep me"
+
+
+@pytest.fixture
+def server(site):
+    out, _ = site
+    handler = functools.partial(_QuietHandler, directory=str(out))
+    httpd = ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    httpd.timeout = 5
+    thread = threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.1},
+                              daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{httpd.server_address[1]}"
+    finally:
+        httpd.shutdown()
+        httpd.server_close()
+        thread.join(timeout=10)
+
+
+class _QuietHandler(SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+BOARD_ROWS = """Array.from(document.querySelectorAll("#board tbody tr")).map(r => ({
+  method: r.dataset.method, kind: r.className,
+  cells: Array.from(r.querySelectorAll("td.num")).map(td => ({
+    value: parseFloat(td.dataset.value), text: td.querySelector(".ours").textContent,
+    profile: td.dataset.profile}))}))"""
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.skipif(chromium_binary() is None,
+                    reason="chromium is not installed (Debian: apt-get install chromium)")
+def test_in_headless_chromium(site, server, tmp_path):
+    _, coll = site
+    with Browser(chromium_binary()) as browser:
+        for page in ("index.html", "smoke/tables.html", "smoke/toy.html"):
+            browser.goto(f"{server}/{page}")
+            assert browser.errors() == [], page
+        assert all(url.startswith(server) for url in browser.requests()), browser.requests()
+
+        rows = browser.eval(BOARD_ROWS)
+        assert [r["method"] for r in rows] == ["bc", "random", OUTSIDE]
+        assert [r["kind"] for r in rows] == ["reference", "reference", "submission"]
+        tasks = browser.eval('Array.from(document.querySelectorAll("#board th[data-column]"))'
+                             ".map(th => th.dataset.column)")
+        for row in rows:
+            seeds = coll.seed_scores("toy", row["method"])
+            for task, c in zip(tasks, row["cells"], strict=True):
+                per_seed = [s[task] for s in seeds.values()] if task != "average" else [
+                    np.mean(list(s.values())) for s in seeds.values()]
+                assert c["value"] == pytest.approx(float(np.mean(per_seed)), abs=1e-12)
+                assert c["text"].startswith(f"{np.mean(per_seed):.2f} [")
+                assert c["profile"] == "smoke"
+
+        average = rows[0]["cells"].index(rows[0]["cells"][-1])
+        by_average = [r["method"] for r in sorted(rows, key=lambda r: -r["cells"][average]
+                                                  ["value"])]
+        browser.click('#board th[data-column="average"]')
+        assert [r["method"] for r in browser.eval(BOARD_ROWS)] == by_average
+        assert browser.eval('document.querySelector(\'#board th[data-column="average"]\')'
+                            ".getAttribute('aria-sort')") == "descending"
+        browser.click('#board th[data-column="average"]')
+        assert [r["method"] for r in browser.eval(BOARD_ROWS)] == by_average[::-1] or \
+            len({r["cells"][average]["value"] for r in rows}) < len(rows)
+        browser.click("#board thead th:first-child")  # by name
+        assert [r["method"] for r in browser.eval(BOARD_ROWS)] == sorted(r["method"]
+                                                                         for r in rows)
+
+        browser.click(f'#board tr[data-method="{OUTSIDE}"] td.num a')
+        assert browser.eval("location.hash") == f"#prov-{OUTSIDE}"
+        prov = browser.eval("document.querySelector(':target').textContent")
+        assert "smoke" in prov and "sha256" not in prov  # ids shown, full hashes on hover
+        for run in coll.runs[("toy", OUTSIDE)]:
+            assert run.code_version in prov and run.method_source[:16] in prov
+        assert browser.errors() == []
+        browser.goto(f"{server}/smoke/toy.html")
+        shot = browser.screenshot(tmp_path / "toy.png")
+    assert shot.read_bytes().startswith(b"\x89PNG")
+    if os.environ.get(SCREENSHOT_VAR):
+        shutil.copyfile(shot, os.environ[SCREENSHOT_VAR])
