@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from benchmark import protocol as protocol_mod
+from benchmark.errors import RewardlessError
 from benchmark.results import Problem, RunResult, result_path
 from benchmark.tables.render import Cell, leaderboard_cells, paper_values, table_cells
 from benchmark.tables.scores import Collection, Source, collect
@@ -472,6 +473,10 @@ def render_site(colls: list[Collection], meta: dict[str, dict[str, str | None]])
     return files
 
 
+class SiteError(RewardlessError):
+    """The site cannot be written where it was asked to go."""
+
+
 @dataclass(frozen=True)
 class SiteBuild:
     """What `build` wrote and which result files it left out.
@@ -497,11 +502,11 @@ def build(results_root: Path, out: Path, submissions_root: Path | None = None) -
         The files written and the result files left out (they are listed on the index too).
 
     Raises:
-        FileExistsError: `out` exists, is not empty and is not a site this function built.
+        SiteError: `out` exists, is not empty and is not a site this function built.
     """
     out = Path(out)
     if out.exists() and any(out.iterdir()) and not (out / MARKER).is_file():
-        raise FileExistsError(f"{out}: not a site built by rewardless (no {MARKER}); refusing "
+        raise SiteError(f"{out}: not a site built by rewardless (no {MARKER}); refusing "
                               "to replace it: choose an empty or new folder")
     roots = sources(results_root, submissions_root)
     colls = []

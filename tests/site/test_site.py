@@ -13,9 +13,10 @@ import pytest
 from cdp import Browser, chromium_binary
 from site_runs import OUTSIDE
 
+from benchmark.cli import main
 from benchmark.submission import add
 from benchmark.tables.scores import collect
-from benchmark.tables.site import MARKER, build, sources
+from benchmark.tables.site import MARKER, SiteError, build, sources
 
 #: Where a screenshot for the docs is also written when set (``docs/site-screenshot.png``).
 SCREENSHOT_VAR = "REWARDLESS_SITE_SCREENSHOT"
@@ -68,8 +69,9 @@ def test_the_site_is_self_contained_reproducible_and_replaced_whole(site, result
     other = tmp_path / "documents"
     other.mkdir()
     (other / "thesis.tex").write_text("keep me")
-    with pytest.raises(FileExistsError, match=MARKER):
+    with pytest.raises(SiteError, match=MARKER):
         build(results, other, None)
+    assert main(["leaderboard", "build", "--results", str(results), "--out", str(other)]) == 2
     assert (other / "thesis.tex").read_text() == "keep me"
 
 
