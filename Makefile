@@ -4,7 +4,7 @@ PROFILE ?= smoke
 WORKERS ?= 2
 export MUJOCO_GL ?= egl
 
-.PHONY: install test lint bench data tables reproduce-tables wheel-check clean
+.PHONY: install test lint bench data tables site reproduce-tables wheel-check clean
 
 install:  ## create .venv with the pinned versions behind every published number
 	test -x $(PY) || python3.11 -m venv .venv || python3 -m venv .venv
@@ -28,6 +28,9 @@ data:  ## generate (or download) and verify the door/drawer datasets
 
 tables:  ## render every table from existing results only (seconds)
 	$(PY) -m benchmark.cli tables --profile $(PROFILE)
+
+site:  ## build the static leaderboard site (leaderboard/site/) from results and submissions
+	$(PY) -m benchmark.cli leaderboard build
 
 reproduce-tables:  ## fetch data, run what is missing at PROFILE (smoke|cpu|paper), render
 	$(PY) -m benchmark.cli reproduce --profile $(PROFILE) --workers $(WORKERS)

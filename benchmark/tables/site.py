@@ -66,6 +66,8 @@ a { color: #0b5cad; }
            color: #fff; font-size: .8em; font-weight: 600; }
 .warning { border-left: 4px solid #d55e00; background: #fdf0e6; padding: .4rem .8rem; }
 table { border-collapse: collapse; margin: .6rem 0; font-size: .85rem; }
+table.board, table.paper-table, .prov table { display: block; overflow-x: auto;
+                                              max-width: 100%; }
 th, td { border: 1px solid var(--line); padding: .25rem .5rem; text-align: left;
          vertical-align: top; }
 th { background: #f2f2f2; }
