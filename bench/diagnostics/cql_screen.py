@@ -205,7 +205,8 @@ def run_one(entry: dict) -> None:
     diag_every = int(entry.get("diag_every", 2500))
     shift = entry.get("reward_shift")
     shift = tuple(float(x) for x in shift) if shift else None
-    overrides = dict(entry.get("set", {}))
+    # JSON lists are the config's tuples (hidden_dims), so a resumed state's config matches.
+    overrides = {k: tuple(v) if isinstance(v, list) else v for k, v in entry.get("set", {}).items()}
     overrides.setdefault("critic_matmul_dtype", entry.get("dtype", "float32"))
     log = Log(DATA_DIR / f"{name}.jsonl")
     stop_file = DATA_DIR / f"{name}.stop"
@@ -214,6 +215,11 @@ def run_one(entry: dict) -> None:
         return
 
     torch.set_num_threads(int(entry.get("threads", 1)))
+    try:  # as the runner does (benchmark.processes): reuse the update's large buffers
+        from benchmark.processes import keep_freed_memory
+        keep_freed_memory()
+    except ImportError:  # a frozen copy of older code
+        pass
     p = protocol_mod.get("doordrawer", "cpu")
     if entry.get("episodes"):
         p = dataclasses.replace(p, eval_episodes=int(entry["episodes"]))
@@ -241,6 +247,7 @@ def run_one(entry: dict) -> None:
     step, elapsed = 0, 0.0
     if ckpt.exists():
         state = torch.load(ckpt, weights_only=False)
+        _add_new_default_fields(state["agent"], cfg.cql)
         agent.load_state_dict(state["agent"])
         rng.bit_generator.state = state["np_rng"]
         torch.set_rng_state(state["torch_rng"])
@@ -290,6 +297,24 @@ def run_one(entry: dict) -> None:
             log.write({"event": "stopped", "name": name, "step": step})
             return
     log.write({"event": "done", "name": name, "step": step, "train_s": elapsed})
+
+
+def _add_new_default_fields(state: Any, cql: Any) -> None:
+    """Give a checkpoint's saved CQL config the fields added to `Config` since, at their defaults.
+
+    (The ``encoder`` field and the encoder's state came after the first screens; a field whose
+    current value is its default changes nothing, so such a checkpoint is the same training.)
+    """
+    defaults = {f.name: f.default for f in dataclasses.fields(cql)}
+    if "critic" in state and "encoder" not in state and cql.encoder == "identity":
+        state["encoder"] = {}  # the identity encoder has no parameters
+    for key, value in state.items():
+        if key == "config" and isinstance(value, dict) and "hidden_dims" in value:
+            for name, default in defaults.items():
+                if name not in value and getattr(cql, name) == default:
+                    value[name] = default
+        elif isinstance(value, dict):
+            _add_new_default_fields(value, cql)
 
 
 def main() -> None:
