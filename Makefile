@@ -32,5 +32,5 @@ tables:  ## render every table from existing results only (seconds)
 site:  ## build the static leaderboard site (leaderboard/site/) from results and submissions
 	$(PY) -m benchmark.cli leaderboard build
 
-reproduce-tables:  ## fetch data, run what is missing at PROFILE (smoke|cpu|paper), render
+reproduce-tables:  ## retrain every table's runs at PROFILE into runs/reproduce/, render, compare with the committed
 	$(PY) -m benchmark.cli reproduce --profile $(PROFILE) --workers $(WORKERS)

@@ -11,6 +11,7 @@ to itself in ``site-packages``. An argument beats its environment variable, whic
     checkpoints  $REWARDLESS_RUNS     runs/checkpoints      ./rewardless/checkpoints
     submissions  $REWARDLESS_SUBMISSIONS  leaderboard/submissions  ./rewardless/submissions
     site         $REWARDLESS_SITE     leaderboard/site      ./rewardless/site
+    reproductions $REWARDLESS_REPRODUCE  runs/reproduce     ./rewardless/reproduce
 
 Dataset specs, cards and reference manifests are read from the checkout's ``datasets/`` or, in a
 wheel, from the same files shipped as the package data ``rewardless_datasets`` (``setup.py`` maps
@@ -36,6 +37,7 @@ TABLES_VAR = "REWARDLESS_TABLES"
 RUNS_VAR = "REWARDLESS_RUNS"
 SUBMISSIONS_VAR = "REWARDLESS_SUBMISSIONS"
 SITE_VAR = "REWARDLESS_SITE"
+REPRODUCE_VAR = "REWARDLESS_REPRODUCE"
 
 
 def checkout() -> Path | None:
@@ -98,3 +100,8 @@ def submissions_root(override: str | os.PathLike[str] | None = None) -> Path:
 def site_root(override: str | os.PathLike[str] | None = None) -> Path:
     """Where ``rewardless leaderboard build`` writes the static site (rebuilt, not committed)."""
     return _root(override, SITE_VAR, ("leaderboard", "site"), "site")
+
+
+def reproductions_root(override: str | os.PathLike[str] | None = None) -> Path:
+    """Where ``rewardless reproduce`` retrains (``results/``, ``tables/``); never the committed."""
+    return _root(override, REPRODUCE_VAR, ("runs", "reproduce"), "reproduce")

@@ -357,18 +357,21 @@ HISTORY = "history"
 
 
 def move_to_history(path: Path, results_root: Path, why: str = "") -> Path:
-    """Move the result file `path` (under `results_root`) to ``history/<UTC time>/<same path>``.
+    """Move the result file `path` (under `results_root`) into ``<results_root>/history/``.
 
-    A result is never overwritten or deleted by a rerun: the old file stays readable in the
-    history folder, which the tables do not score (they read ``<root>/<profile>/...`` only).
-    Returns the new path; says where it went on stderr.
+    A result is never overwritten or deleted by a rerun: the old file keeps its place in the
+    layout under ``history/`` with the first 12 hex digits of its sha256 in its name
+    (``history/cpu/doordrawer/uds/seed0.3f2a9c1b7d4e.json``), so a run's earlier results sit
+    side by side and the same bytes always get the same name. The tables do not score the history
+    (they read ``<root>/<profile>/...`` only). Returns the new path; says where it went on stderr.
     """
-    import datetime as dt
+    import hashlib
     import sys
 
     path, root = Path(path), Path(results_root)
-    stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%S%fZ")
-    dest = root / HISTORY / stamp / path.resolve().relative_to(root.resolve())
+    rel = path.resolve().relative_to(root.resolve())
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:12]
+    dest = root / HISTORY / rel.parent / f"{path.stem}.{digest}{path.suffix}"
     dest.parent.mkdir(parents=True, exist_ok=True)
     path.replace(dest)
     print(f"{path}: kept as {dest}" + (f" ({why})" if why else ""), file=sys.stderr)

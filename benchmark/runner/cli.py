@@ -180,16 +180,65 @@ def reproduce(
     workers: Workers = 1,
     ray: Ray = False,
     ray_address: RayAddress = None,
-    results: Results = None,
+    results: Annotated[Path | None, typer.Option(
+        help="The reproduction's results root (never the committed one); its tables go beside "
+             "it, in ../tables. Default: $REWARDLESS_REPRODUCE/results, or runs/reproduce/"
+             "results in a checkout, or ./rewardless/reproduce/results.")] = None,
+    reference: Annotated[Path | None, typer.Option(
+        help="The results to compare with; default: the committed ones (as `run`'s default).")
+    ] = None,
 ) -> None:
-    """Fetch the datasets, run whatever the paper tables still miss at `profile`, render them."""
+    """Retrain every run the paper tables need at `profile`, render them, compare with ours.
+
+    Runs go into a results folder of their own, never the committed one; finished runs found
+    there (an earlier reproduction, or an interrupted one) are reused and listed as such. The
+    tables are rendered beside that folder, with ``comparison.md``: per cell, the reproduced
+    and the committed number and whether they agree within evaluation noise
+    (`benchmark.tables.compare`).
+    """
+    from benchmark.runner import plan
+    from benchmark.runner.plan import is_done
+    from benchmark.tables import compare
+    from benchmark.tables.scores import collect
+
+    out_root = paths.reproductions_root()
+    results = Path(results) if results is not None else out_root / "results"
+    reference = paths.results_root(reference)
+    if results.resolve() == reference.resolve():
+        raise ValueError(f"--results {results} is the reference results folder; a reproduction "
+                         "never writes into the results it is compared with")
+    tables_out = results.parent / "tables"
+    committed = collect(reference, profile, strict=False)
+    from benchmark.agent import methods as installed
+
+    runs = []  # what the tables need, and every installed method the reference has results of
+    for s in paper_suites():
+        ms = dict.fromkeys([*table_methods(s), *sorted(m for suite, m in committed.runs
+                                                        if suite == s and m in installed())])
+        runs += plan(profile, [s], list(ms))
+    reused = [r.key for r in runs if is_done(r, results)]
+    if reused:
+        typer.echo(f"reusing {len(reused)} finished run(s) found in {results} (delete it to "
+                   "retrain them): " + ", ".join(reused))
     failed = None
+    for s in sorted({r.suite for r in runs}):
+        try:
+            run(profile=profile, suite=[s], methods=sorted({r.method for r in runs
+                                                            if r.suite == s}),
+                seeds=None, tasks=None, workers=workers, threads=None, ray=ray,
+                ray_address=ray_address, results=results, force=False)
+        except Exception as err:  # render and compare what exists, then report the failure
+            failed = failed or err
     try:
-        run(profile=profile, suite=None, methods=None, seeds=None, tasks=None, workers=workers,
-            threads=None, ray=ray, ray_address=ray_address, results=results, force=False)
-    except Exception as err:  # render what exists, then report the failure
-        failed = err
-    tables(profile=profile, results=results, out=None, curves=True)
+        tables(profile=profile, results=results, out=tables_out, curves=True)
+    except typer.Exit as err:
+        failed = failed or err
+    cells = compare.compare(collect(results, profile, strict=False), committed)
+    path = compare.write(cells, tables_out, profile, results, reference, reused)
+    verdicts = [c.verdict for c in cells]
+    typer.echo(f"compared {len(cells)} cells with {reference}: "
+               + ", ".join(f"{verdicts.count(v)} {v}" for v in sorted(set(verdicts)))
+               + f" -> {path}")
     if failed is not None:
         typer.echo("some runs failed" + (f": {failed}" if str(failed) else " (listed above)"),
                    err=True)

@@ -5,6 +5,7 @@ stale (its recorded source hash no longer matches); `rewardless run` names it an
 status 2; with ``--force`` it reruns and the old file is kept under ``history/``, byte for byte.
 """
 
+import hashlib
 import json
 import os
 import subprocess
@@ -59,10 +60,11 @@ def test_a_changed_outside_method_is_stale_and_rerun_only_with_force_keeping_the
 
     forced = _run(tmp_path, "--force")
     assert forced.returncode == 0, forced.stderr
-    (kept,) = (tmp_path / "results" / "history").rglob("seed0.json")
+    (kept,) = (tmp_path / "results" / "history").rglob("seed0.*.json")
     assert kept.read_bytes() == old_bytes
-    assert kept.relative_to(tmp_path / "results" / "history").parts[1:] == \
-        path.relative_to(tmp_path / "results").parts
+    assert kept.name == f"seed0.{hashlib.sha256(old_bytes).hexdigest()[:12]}.json"
+    assert kept.parent.relative_to(tmp_path / "results" / "history") == \
+        path.parent.relative_to(tmp_path / "results")
     assert json.loads(path.read_bytes())["method_source"] not in (None, source)
     assert "0 to run" in _run(tmp_path).stdout  # the history is not a result of the profile
 
