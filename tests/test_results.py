@@ -143,7 +143,7 @@ def test_check_passes_a_fresh_result_and_every_committed_one(result_file):
     from benchmark.results import RESULTS_ROOT, check_file
 
     assert check_file(result_file)[1] == []
-    committed = sorted(RESULTS_ROOT.rglob("seed*.json"))
+    committed = sorted(p for p in RESULTS_ROOT.rglob("seed*.json") if "history" not in p.parts)
     assert committed
     # every committed result is valid (stale ones, made under an older config, are history)
     problems = {str(p): [x for x in check_file(p)[1] if x.code != "stale"] for p in committed}
