@@ -353,4 +353,9 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
         rejected.unlink(missing_ok=True)
     (out_dir / "index.md").write_text("\n".join(index) + "\n")
     written.append(out_dir / "index.md")
+    # A suite without valid results any more (e.g. all stale after a protocol change) must not
+    # keep its old leaderboard and curves beside the new tables.
+    for old in [*out_dir.glob("leaderboard_*.*"), *out_dir.glob("curves_*.png")]:
+        if old not in written:
+            old.unlink()
     return written

@@ -10,11 +10,16 @@ Protocol numbers of the suite (`benchmark.protocol` has the rules every suite sh
         checkpointing and episode count are not in the paper text (Appendix B is not in our
         copy), so we DECIDE 500k steps, checkpoint every 5k, score the final checkpoint only, 10
         episodes per task - written here, not hidden in code.
-    ``cpu``: 15k steps, checkpoint every 5k; with the cpu method configs of
-        baselines/configs/doordrawer-cpu.toml a CQL-family update runs ~30/s on one thread (RCE
-        ~13/s), so a run costs ~9 min (RCE ~20) and 8 methods x 3 seeds ~2 h on 2 workers. (10k
-        steps was measured too short: CUDS's Q-values were still recovering from their early
-        conservative dip and 3 of 4 tasks were at 0% at 10k, issue 5 note.)
+    ``cpu``: 40k steps, checkpoint every 5k, the final 3 checkpoints scored (30k, 35k, 40k), 10
+        episodes per task each, with the cpu method configs of baselines/configs/doordrawer-cpu.toml
+        (issue 11). Why this length: on solved demo episodes the critic's early-step values are
+        still far below their discounted return at 10k-20k updates and match it from ~30k on
+        (No Sharing seed 0: drawer-open demos Q(0-49) -15.7 / +12.0 at 10k / 20k against a return
+        of 38.3; docs/diagnostics/cql-doordrawer.md), so a shorter protocol scores policies whose
+        values have not propagated (the earlier 15k protocol scored 0% on three of four tasks for
+        every CQL method). Three checkpoints, not one: adjacent checkpoints of the 15k results
+        swung 9/10 -> 4/10 and 0/10 -> 10/10 on one task. The 100k learning curves of the
+        diagnostics (in progress) decide whether 40k is where the final scores are stable.
     ``smoke``: 200 steps on ``doordrawer/multitask-tiny-v1``; plumbing only.
 """
 
@@ -39,7 +44,7 @@ SUITE = Suite(
             images=False, train_steps=500_000, checkpoint_every=5_000, scored_checkpoints=1,
             eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING),
         "cpu": Settings(
-            images=False, train_steps=15_000, checkpoint_every=5_000, scored_checkpoints=1,
+            images=False, train_steps=40_000, checkpoint_every=5_000, scored_checkpoints=3,
             eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5),
             source=_DATA_SHARING + "; steps reduced (cpu)"),
         "smoke": Settings(
