@@ -10,12 +10,15 @@ methods differ here (Sec. 3-5):
 - `TrueRewards` - the true reward of the target task for every row (oracle: Sharing All, CDS).
 - `LearnedClassifier` - a task-conditioned classifier D(s', i) trained once, then its probability
   as reward: ``supervised`` on each task's own labels (Reward Predictor) or ``success`` with the
-  task's reward-1 transitions as positives and the rest of the data as negatives (VICE).
+  task's reward-1 transitions as positives and the rest of the data as negatives (VICE), or
+  ``examples`` with separate success examples as positives and all data as negatives (ORIL).
+- `GoalDistance` - minus the mean distance between s' and a batch of the task's success examples
+  (d-CQL of the example-based paper).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -138,55 +141,77 @@ class LearnedClassifier:
         kind: ``"supervised"``: BCE on each task's own rows and labels (Reward Predictor).
             ``"success"``: BCE with task i's reward-1 rows as positives and every other row of
             the data, relabeled to i, as negatives, half of each per batch (VICE, offline).
+            ``"examples"``: BCE with task i's success examples (`examples`) as positives and
+            every row of the unlabeled data, relabeled to i, as negatives, half of each per
+            batch (ORIL's reward model D(s) in the example-based setting).
         relabel_own: Also replace the own rows' labels by the classifier (VICE: "its output used
             as reward for all data"); False keeps the own labels (Reward Predictor labels the
-            shared data only).
+            shared data only). ``"examples"`` has no labels: it needs True.
         config: Classifier settings.
+        examples: For ``"examples"``: dataset task id -> (n, d) success observations of that
+            task (conditioned on it); the classifier is trained for these tasks only.
     """
 
     view = "labeled"
 
-    def __init__(self, kind: str, relabel_own: bool, config: ClassifierConfig = ClassifierConfig()):
-        if kind not in ("supervised", "success"):
-            raise ValueError(f"kind must be 'supervised' or 'success', got {kind!r}")
+    def __init__(self, kind: str, relabel_own: bool, config: ClassifierConfig = ClassifierConfig(),
+                 examples: Mapping[int, np.ndarray] | None = None):
+        if kind not in ("supervised", "success", "examples"):
+            raise ValueError(f"kind must be 'supervised', 'success' or 'examples', got {kind!r}")
+        if (kind == "examples") != (examples is not None):
+            raise ValueError("success examples are given exactly for kind 'examples'")
+        if kind == "examples" and not relabel_own:
+            raise ValueError("kind 'examples' labels every row (relabel_own=True)")
         self.kind, self.relabel_own, self.config = kind, relabel_own, config
+        self.examples = examples
         self.net: MLP | None = None
 
     def setup(self, data: Any, relabel: Relabel | None, seed: int) -> None:
         """Train the classifier on `data` (``config.steps`` Adam steps)."""
-        labels = _own_labels(data)
+        labels = None if self.kind == "examples" else _own_labels(data)
         self.labels = labels
         c = self.config
         g = torch.Generator().manual_seed(seed + 17)
         self.net = mlp([data.next_observations.shape[1], *c.hidden_dims, 1], g)
         opt = torch.optim.Adam(self.net.parameters(), lr=c.lr)
         rng = np.random.default_rng([seed, 17])
-        k = len(data.tasks)
+        tasks = sorted(self.examples) if self.examples is not None else range(len(data.tasks))
+        k = len(tasks)
         per_task = max(1, c.batch_size // k)
-        own = [np.flatnonzero(data.task_ids == t) for t in range(k)]
+        half = per_task // 2
+        y_halves = np.tile(np.r_[np.ones(half), np.zeros(per_task - half)], k)
+        own = [np.flatnonzero(data.task_ids == t) for t in tasks]
         if self.kind == "supervised":
-            pools = [(o, None) for o in own]
-        else:
+            def draw() -> tuple[np.ndarray, np.ndarray]:
+                rows = np.concatenate([o[rng.integers(0, len(o), per_task)] for o in own])
+                return data.next_observations[rows], labels[rows]
+        elif self.kind == "success":
             hit = labels >= 1.0
             pools = []
-            for t in range(k):
+            for t in tasks:
                 pos = np.flatnonzero((data.task_ids == t) & hit)
                 if not len(pos):
                     raise ValueError(f"task {data.tasks[t]!r} has no reward-1 rows for VICE")
                 pools.append((pos, np.flatnonzero(~((data.task_ids == t) & hit))))
-        target = np.repeat(np.arange(k), per_task)
-        self.losses: list[float] = []
-        for _ in range(c.steps):
-            if self.kind == "supervised":
-                rows = np.concatenate([o[rng.integers(0, len(o), per_task)] for o, _ in pools])
-                y = labels[rows]
-            else:
-                half = per_task // 2
+
+            def draw() -> tuple[np.ndarray, np.ndarray]:
                 rows = np.concatenate([np.concatenate([p[rng.integers(0, len(p), half)],
                                                        n[rng.integers(0, len(n), per_task - half)]])
                                        for p, n in pools])
-                y = np.tile(np.r_[np.ones(half), np.zeros(per_task - half)], k)
-            x = data.next_observations[rows]
+                return data.next_observations[rows], y_halves
+        else:
+            examples, n_rows = self.examples, len(data)
+
+            def draw() -> tuple[np.ndarray, np.ndarray]:
+                x = []
+                for t in tasks:
+                    x.append(examples[t][rng.integers(0, len(examples[t]), half)])
+                    x.append(data.next_observations[rng.integers(0, n_rows, per_task - half)])
+                return np.concatenate(x), y_halves
+        target = np.repeat(np.asarray(tasks), per_task)
+        self.losses: list[float] = []
+        for _ in range(c.steps):
+            x, y = draw()
             if relabel is not None:
                 x = relabel(x, target)
             logits = self.net(torch.from_numpy(x)).squeeze(-1)
@@ -220,3 +245,65 @@ class LearnedClassifier:
         """Restore the classifier's weights."""
         assert self.net is not None
         self.net.load_state_dict(state["net"])
+
+
+class GoalDistance:
+    """d-CQL's reward: r = -(1/G) sum_j ||x(s') - g_j||_2 over a batch of G goal examples g_j.
+
+    Example-based paper, Sec. 5 and Table 1 caption: "the average negative pixel distance between
+    each image and a batch of goal images is used as the reward". Each call draws a fresh batch
+    of ``goal_batch_size`` goals (uniform, with replacement) per target task from the source's own
+    generator (seeded by the run's seed, saved in `state_dict`), and rows of one target task
+    share that batch. ``key`` names the batch field compared: ``next_observations`` at a state
+    profile (the distance on the state vector), ``next_images`` with image goals.
+
+    Args:
+        goals: Dataset task id -> (n, ...) goal examples of that task (conditioned on it).
+        goal_batch_size: G, goals per target task and call.
+        key: The batch field (B, ...) the goals are compared with; images as float in [0, 1]
+            when the field is uint8.
+    """
+
+    view = "unlabeled"
+
+    def __init__(self, goals: Mapping[int, np.ndarray], goal_batch_size: int = 256,
+                 key: str = "next_observations"):
+        if goal_batch_size < 1:
+            raise ValueError("goal_batch_size must be >= 1")
+        self.goals = {t: _as_float(g) for t, g in goals.items()}
+        self.goal_batch_size, self.key = goal_batch_size, key
+        self.rng = np.random.default_rng(0)
+
+    def setup(self, data: Any, relabel: Relabel | None, seed: int) -> None:
+        """Seed the goal sampler from the run's seed."""
+        self.rng = np.random.default_rng([seed, 23])
+
+    def rewards(self, batch: dict[str, np.ndarray]) -> np.ndarray:
+        """(B,) minus the mean L2 distance of each row's `key` to a batch of its task's goals."""
+        x = _as_float(batch[self.key])
+        target = np.asarray(batch["target"])
+        out = np.empty(len(x), np.float32)
+        for t in np.unique(target):
+            rows = target == t
+            g = self.goals[int(t)]
+            picked = g[self.rng.integers(0, len(g), self.goal_batch_size)]
+            d = torch.cdist(torch.from_numpy(x[rows].reshape(int(rows.sum()), -1)),
+                            torch.from_numpy(picked.reshape(len(picked), -1)))
+            out[rows] = -d.mean(1).numpy()
+        return out
+
+    def state_dict(self) -> dict[str, Any]:
+        """The goal sampler's state."""
+        return {"rng": self.rng.bit_generator.state}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore the goal sampler's state."""
+        self.rng.bit_generator.state = state["rng"]
+
+
+def _as_float(x: np.ndarray) -> np.ndarray:
+    """float32 features: uint8 images scaled to [0, 1], anything else cast."""
+    x = np.asarray(x)
+    if x.dtype == np.uint8:
+        return x.astype(np.float32) / np.float32(255.0)
+    return x.astype(np.float32, copy=False)

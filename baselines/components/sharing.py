@@ -9,6 +9,8 @@ critic AND actor losses (data-sharing paper, Sec. 4.3: "applied to both critic a
 - `ConservativeWeight` - half shared, each shared row weighted sigma(Delta / tau) with
   Delta(s, a; j -> i) = Q(s, a, i) - P_k%{Q(s', a', i) : (s', a') ~ D_i} (Eq. 2) and tau a running
   average of |Delta| (CDS, CUDS, Sec. 4.3); own rows keep weight 1.
+- `Pooled` - no split by task at all: rows drawn uniformly from the whole dataset, weight 1 (the
+  example-based setting, where the unlabeled data does not say which task collected a row).
 
 Decisions (the papers do not give them, FACTS.md sec. 3): k = 50 (the median of the task's own
 Q-values in the batch), tau = exponential moving average (momentum 0.99) of the batch mean |Delta|
@@ -27,8 +29,9 @@ from torch import Tensor
 class SharingRule(Protocol):
     """What the multi-task agent asks of a sharing rule."""
 
-    shared_fraction: float
-    """Share of each task's batch rows drawn from other tasks' data."""
+    shared_fraction: float | None
+    """Share of each task's batch rows drawn from other tasks' data; None: no split by task,
+    rows uniform over the whole dataset (`Pooled`)."""
 
     def weights(self, q_values: Any, own: Tensor, num_tasks: int) -> Tensor | None:
         """Per-row weights in [0, 1] for a task-blocked batch, or None for all ones.
@@ -48,7 +51,7 @@ class SharingRule(Protocol):
 
 
 class _Unweighted:
-    shared_fraction = 0.0
+    shared_fraction: float | None = 0.0
 
     def weights(self, q_values: Any, own: Tensor, num_tasks: int) -> Tensor | None:
         """No weights (all ones)."""
@@ -75,6 +78,17 @@ class ShareAll(_Unweighted):
         if not 0.0 < shared_fraction < 1.0:
             raise ValueError("shared_fraction must be in (0, 1)")
         self.shared_fraction = shared_fraction
+
+
+class Pooled(_Unweighted):
+    """One unlabeled pool: every row drawn uniformly from the whole dataset, whatever its task.
+
+    The example-based setting (CEBORL, ORIL, d-CQL, its RCE): the data's task of origin is not
+    information the method has, so rows are not split into own and shared; a row's share of the
+    batch is its share of the dataset. Weight 1 everywhere.
+    """
+
+    shared_fraction = None
 
 
 def percentile_threshold(q_own: Tensor, percentile: float) -> Tensor:

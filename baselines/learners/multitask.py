@@ -16,6 +16,10 @@ A single-task run (``spec.task`` set: K = 1, the run's task) is the same agent w
 a domain whose observations carry no task indicator (multimodal) nothing is relabeled and
 `benchmark.tasks` is never asked to (shared rows, if any, are other tasks' rows as they are).
 
+With ``shared_fraction`` None (the `baselines.components.sharing.Pooled` rule of the example-based
+methods) a block is not split by task: its rows are uniform over the whole dataset, the data's
+task of origin unused (it only marks ``own`` rows for diagnostics).
+
 Sampling is vectorised (no per-task Python loop): rows are addressed through the permutation that
 groups the data by task, so own and shared indices for all tasks come from one uniform draw each;
 the rows' fields come from the dataset's own `Transitions.gather`.
@@ -44,6 +48,31 @@ def agent_tasks(spec: AgentSpec) -> tuple[str, ...]:
     return tuple(spec.tasks) if spec.task is None else (spec.task,)
 
 
+def example_observations(spec: AgentSpec) -> dict[int, np.ndarray]:
+    """Each agent task's success examples (`AgentSpec.success_examples`), conditioned on it.
+
+    Dataset task id -> (n_i, ...) float32 observations, for every task of `agent_tasks` in its
+    order; with a task indicator each set is set to its task (a no-op for examples that already
+    carry it).
+
+    Raises:
+        ValueError: The spec holds no success examples (the method must ask for them), or a
+            task has none.
+    """
+    if spec.success_examples is None:
+        raise ValueError("this method reads success examples: declare success_examples=True")
+    tasks = agent_tasks(spec)
+    relabel = task_relabeler(spec.suite, len(tasks))
+    out = {}
+    for task in tasks:
+        t = spec.data.tasks.index(task)
+        obs = np.asarray(spec.success_examples[task].observations, np.float32)
+        if not len(obs):
+            raise ValueError(f"no success examples for task {task!r}")
+        out[t] = obs if relabel is None else relabel(obs, t)
+    return out
+
+
 def task_relabeler(suite: str, num_tasks: int) -> Relabel | None:
     """`condition_on_task` for the suite's domain, or None when observations carry no indicator.
 
@@ -67,13 +96,15 @@ class TaskBalancedSampler:
         targets: The dataset task ids trained for, one block each (all tasks of a multi-task
             run, the run's task for a single-task one).
         batch_size: Rows per batch; each target gets ``batch_size // len(targets)``.
-        shared_fraction: Share of each block drawn from the rows of other tasks.
+        shared_fraction: Share of each block drawn from the rows of other tasks; None: no split,
+            every row uniform over the whole dataset (``own`` then only says which rows were
+            collected for the block's task).
         relabel: Sets the task indicator of the block's observations to its target; None when
             observations carry no indicator (nothing is relabeled).
     """
 
     def __init__(self, data: Any, targets: Sequence[int], batch_size: int,
-                 shared_fraction: float, relabel: Relabel | None):
+                 shared_fraction: float | None, relabel: Relabel | None):
         self.data, self.relabel = data, relabel
         targets = np.asarray(targets, np.int64)
         self.k = num_tasks = len(targets)
@@ -82,7 +113,8 @@ class TaskBalancedSampler:
         self.per_task = batch_size // num_tasks
         if self.per_task < 1:
             raise ValueError(f"batch_size {batch_size} < number of tasks {num_tasks}")
-        self.n_shared = int(round(self.per_task * shared_fraction))
+        self.pooled = shared_fraction is None
+        self.n_shared = 0 if self.pooled else int(round(self.per_task * shared_fraction))
         self.n_own = self.per_task - self.n_shared
         if self.n_own < 1:
             raise ValueError("every task block needs at least one own row")
@@ -91,7 +123,7 @@ class TaskBalancedSampler:
         sizes = np.bincount(task_ids, minlength=len(data.tasks))
         starts = np.r_[0, np.cumsum(sizes)[:-1]]
         self.sizes, self.starts = sizes[targets], starts[targets]
-        if (self.sizes == 0).any():
+        if not self.pooled and (self.sizes == 0).any():
             raise ValueError(f"tasks without data: {targets[self.sizes == 0].tolist()}")
         if self.n_shared and (len(task_ids) - self.sizes == 0).any():
             raise ValueError("sharing needs data of at least two tasks")
@@ -101,7 +133,10 @@ class TaskBalancedSampler:
         self.shared_slots = blocks.reshape(-1)
 
     def rows(self, rng: np.random.Generator) -> np.ndarray:
-        """(B,) data indices: per task block, own rows then shared rows."""
+        """(B,) data indices: per task block, own rows then shared rows (or pooled rows)."""
+        if self.pooled:  # one pool: uniform over all N rows, whatever task collected them
+            return np.floor(rng.random((self.k, self.per_task)) * len(self.order)).astype(
+                np.int64).reshape(-1)
         size, start = self.sizes[:, None], self.starts[:, None]
         own = start + np.floor(rng.random((self.k, self.n_own)) * size).astype(np.int64)
         # Uniform over the N - |D_i| rows of other tasks: skip task i's contiguous range.

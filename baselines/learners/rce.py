@@ -15,6 +15,12 @@ The last critic term is the offline adaptation: the data-sharing paper trains RC
 [it] to the offline setting using CQL" (Sec. 5) without saying how; we add CQL(H)'s conservative
 gap (the same sampled actions as `baselines.learners.cql`: N uniform, N ~ pi(s), N ~ pi(s')) on
 the classifier LOGITS f = log(C / (1 - C)) = log w, the quantity RCE treats as a (log) value.
+It is one method, `RCE.conservative`: with ``cql_alpha`` 0 there is none (the critics then see
+only the data actions), and a learner with another conservative term (CEBORL's Eq. 10 (a),
+`baselines.ceborl`) overrides that method alone.
+
+With ``n_step`` 1 the target is the one-step C' = min_e Ctgt_e(s', a'~pi(s')) of the example-based
+paper (Eq. 3 and 10: w "at the next time step"); RCE's average with the n-step term needs n >= 2.
 
 The learner is the conservative actor-critic core of `baselines.learners.cql` (`ActorCritic`):
 the same encoder slot, batched critic ensemble, tanh-Gaussian actor, fused Adam, bfloat16 critic
@@ -31,6 +37,7 @@ torch has it (the reference: separate Adams, which update the same way per eleme
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -47,7 +54,12 @@ from baselines.learners.cql import (
     tanh_gaussian_sample,
 )
 from baselines.learners.cql import Config as CQLConfig
-from baselines.learners.multitask import TaskBalancedSampler, agent_tasks, task_relabeler
+from baselines.learners.multitask import (
+    TaskBalancedSampler,
+    agent_tasks,
+    example_observations,
+    task_relabeler,
+)
 
 #: CQL settings the RCE losses do not read: a value other than CQL's default is an error.
 UNUSED_CQL_FIELDS = ("lagrange", "lagrange_threshold", "alpha_prime_lr", "entropy_coef",
@@ -68,7 +80,8 @@ class Config:
     coefficient of its own, so the CQL-only fields `UNUSED_CQL_FIELDS` must keep their
     defaults."""
     n_step: int = 10
-    """n of the n-step target (RCE: n = 10)."""
+    """n of the n-step target (RCE: n = 10); 1: the one-step target C' = Ctgt(s', a') (Eq. 3 of
+    the example-based paper)."""
     entropy_coef: float = 1e-4
     """Fixed entropy coefficient of the actor loss (RCE: 1e-4 log pi)."""
 
@@ -93,6 +106,8 @@ class RCE(ActorCritic):
         if changed:
             raise ValueError(f"RCE does not use cql.{changed} (its entropy coefficient is "
                              "rce.entropy_coef, fixed); leave them at their defaults")
+        if config.n_step < 1:
+            raise ValueError(f"n_step must be >= 1, got {config.n_step}")
         super().__init__(observation_space, act_dim, config.cql, seed, device, config=config)
 
     def sample_noise(self, batch_size: int, num_success: int) -> dict[str, Tensor]:
@@ -112,45 +127,66 @@ class RCE(ActorCritic):
         }
         return {k: v.to(self.device, non_blocking=True) for k, v in noise.items()}
 
+    def conservative(self, obs: Tensor, actions: Tensor, pi_obs: tuple[Tensor, Tensor],
+                     pi_next: tuple[Tensor, Tensor], noise: dict[str, Tensor]
+                     ) -> tuple[Tensor, Tensor, dict[str, Tensor]]:
+        """The data actions' logits f_e(s, a) (E, B) and the conservative term (E,) with its info.
+
+        RCE's: ``cql_alpha`` times CQL(H)'s gap on the logits, the critics evaluated at the data
+        action and the 3N sampled actions in one pass; with ``cql_alpha`` 0 no term (and only the
+        data actions). ``pi_obs``/``pi_next`` are the actor's (mean, log std) at s and s'.
+        """
+        c = self.settings
+        if c.cql_alpha == 0.0:
+            f_data = self.critic(obs, actions.unsqueeze(1))[..., 0]
+            return f_data, f_data.new_zeros(f_data.shape[0]), {}
+        b, n, a = obs.shape[0], c.num_samples, self.act_dim
+        with torch.no_grad():  # sampled actions: uniform, pi(s), pi(s')
+            m0, s0 = (x.detach().unsqueeze(1) for x in pi_obs)
+            a_pi, logp_pi = tanh_gaussian_sample(m0, s0, noise["obs_eps"])
+            m1, s1 = (x.unsqueeze(1) for x in pi_next)
+            a_pn, logp_pn = tanh_gaussian_sample(m1, s1, noise["next_obs_eps"])
+            log_q = torch.cat([logp_pi.new_full((b, n), a * LOG_HALF), logp_pi, logp_pn], dim=1)
+        sampled = torch.cat([actions.unsqueeze(1), noise["uniform"], a_pi, a_pn], dim=1)
+        f = self.critic(obs, sampled)  # (E, B, 1 + 3N) logits
+        f_data = f[..., 0]
+        t = c.temperature
+        gap = (t * torch.logsumexp((f[..., 1:] - log_q) / t, dim=-1) - f_data).mean(-1)  # (E,)
+        return f_data, c.cql_alpha * gap, {"critic/cql_gap": gap.mean().detach()}
+
     def losses(self, obs: Tensor, actions: Tensor, next_obs: Tensor, future_obs: Tensor,
                success: Tensor, noise: dict[str, Tensor]) -> tuple[Tensor, dict[str, Tensor]]:
         """Classifier + conservative + actor loss from the pre-step parameters (features in)."""
         c, rce = self.settings, self.config
-        b, n, a = obs.shape[0], c.num_samples, self.act_dim
+        b = obs.shape[0]
         s = success.shape[0]
         gamma = c.discount
+        k = b if rce.n_step == 1 else 2 * b  # states whose target classifier the target needs
 
         pi_obs = self.actor(obs)
         with torch.no_grad():
             states = torch.cat([next_obs, future_obs, success])
             mean, log_std = self.actor(states)
             a_tgt, _ = tanh_gaussian_sample(mean, log_std, noise["target_eps"])
-            c_tgt = torch.sigmoid(self.target_critic(states[: 2 * b], a_tgt[: 2 * b, None]))
-            c_tgt = c_tgt.amin(0).squeeze(-1)  # (2B,)
-            c_next = (c_tgt[:b] + gamma ** rce.n_step * c_tgt[b:]) / 2.0
+            c_tgt = torch.sigmoid(self.target_critic(states[:k], a_tgt[:k, None]))
+            c_tgt = c_tgt.amin(0).squeeze(-1)  # (k,)
+            if rce.n_step == 1:  # the one-step target (example-based paper, Eq. 3)
+                c_next = c_tgt
+            else:
+                c_next = (c_tgt[:b] + gamma ** rce.n_step * c_tgt[b:]) / 2.0
             w = c_next / (1.0 - c_next).clamp_min(1e-6)
             y = gamma * w / (gamma * w + 1.0)
             a_success = a_tgt[2 * b:]
-            # Conservative term's sampled actions: uniform, pi(s), pi(s').
-            m0, s0 = (x.detach().unsqueeze(1) for x in pi_obs)
-            a_pi, logp_pi = tanh_gaussian_sample(m0, s0, noise["obs_eps"])
-            m1, s1 = mean[:b].unsqueeze(1), log_std[:b].unsqueeze(1)
-            a_pn, logp_pn = tanh_gaussian_sample(m1, s1, noise["next_obs_eps"])
-            uniform = noise["uniform"]
-            log_q = torch.cat([logp_pi.new_full((b, n), a * LOG_HALF), logp_pi, logp_pn], dim=1)
 
-        sampled = torch.cat([actions.unsqueeze(1), uniform, a_pi, a_pn], dim=1)
-        f = self.critic(obs, sampled)  # (E, B, 1 + 3N) logits
-        f_data = f[..., 0]
+        f_data, penalty, penalty_info = self.conservative(
+            obs, actions, pi_obs, (mean[:b], log_std[:b]), noise)
         f_success = self.critic(success, a_success.unsqueeze(1)).squeeze(-1)  # (E, S)
         bce_replay = F.binary_cross_entropy_with_logits(
             f_data, y.expand_as(f_data), reduction="none") * (1.0 + gamma * w)
         bce_success = F.binary_cross_entropy_with_logits(
             f_success, torch.ones_like(f_success), reduction="none") * (1.0 - gamma)
         classifier = (bce_replay.sum(-1) + bce_success.sum(-1)) / (b + s)  # (E,)
-        t = c.temperature
-        gap = (t * torch.logsumexp((f[..., 1:] - log_q) / t, dim=-1) - f_data).mean(-1)  # (E,)
-        critic_loss = (classifier + c.cql_alpha * gap).sum()
+        critic_loss = (classifier + penalty).sum()
 
         a_new, logp = tanh_gaussian_sample(*pi_obs, noise["actor_eps"])
         c_new = torch.sigmoid(self.critic(obs, a_new.unsqueeze(1), detach=True)).amin(0)
@@ -158,7 +194,7 @@ class RCE(ActorCritic):
         info = {
             "critic/loss": critic_loss.detach(),
             "critic/classifier_loss": classifier.mean().detach(),
-            "critic/cql_gap": gap.mean().detach(),
+            "critic/conservative_loss": penalty.mean().detach(), **penalty_info,
             "critic/c_data_mean": torch.sigmoid(f_data).mean().detach(),
             "critic/c_success_mean": torch.sigmoid(f_success).mean().detach(),
             "critic/target_mean": y.mean(), "critic/w_mean": w.mean(),
@@ -197,29 +233,39 @@ def future_rows(episode_ids: np.ndarray, n_step: int) -> np.ndarray:
     return np.minimum(np.arange(n) + n_step - 1, last)
 
 
+LearnerFactory = Callable[[Any, int, Config, int], RCE]
+"""``(observation_space, act_dim, config, seed) -> learner``: `RCE`, or a subclass with another
+conservative term (`RCE.conservative`)."""
+
+
 class MultiTaskRCE:
     """One task-conditioned RCE agent for every task, on task-balanced relabeled batches.
 
     Replay rows come from `TaskBalancedSampler` (each task's block: own rows, then other tasks'
-    rows relabeled to it; RCE reads no reward of them). Success examples of task i are the next
-    observations of task i's own reward-1 rows (the data-sharing paper's adaptation, Sec. 5),
-    conditioned on i; each batch has ``batch_size // K`` of them per task. A single-task run
-    (``spec.task`` set) is K = 1; without a task indicator nothing is relabeled.
+    rows relabeled to it; RCE reads no reward of them; or, with ``shared_fraction`` None, rows
+    uniform over the whole dataset). Success examples of task i are either the next observations
+    of task i's own reward-1 rows (the data-sharing paper's adaptation, Sec. 5) or, with
+    ``success_examples``, the separate success examples the runner loaded (the example-based
+    setting); conditioned on i, ``batch_size // K`` of them per task in each batch. A single-task
+    run (``spec.task`` set) is K = 1; without a task indicator nothing is relabeled.
 
     Args:
-        spec: The runner's spec (view ``labeled``: only the reward-1 rows are used).
+        spec: The runner's spec (view ``labeled``: only the reward-1 rows are used; with
+            ``success_examples`` any view, and ``spec.success_examples``).
         config: RCE hyperparameters.
         batch_size: Replay rows per update (and success examples per update).
-        shared_fraction: Share of each task's replay rows drawn from other tasks.
+        shared_fraction: Share of each task's replay rows drawn from other tasks; None: pooled.
+        success_examples: Read success examples from ``spec.success_examples``.
+        learner: Builds the learner (default `RCE`).
     """
 
-    def __init__(self, spec: Any, config: Config, batch_size: int, shared_fraction: float):
+    def __init__(self, spec: Any, config: Config, batch_size: int,
+                 shared_fraction: float | None, success_examples: bool = False,
+                 learner: LearnerFactory = RCE):
         # The learner first: a config its encoder cannot serve fails before any data work.
-        self.learner = RCE(spec.observation_space, spec.action_space.shape[0], config,
-                           seed=spec.seed)
+        self.learner = learner(spec.observation_space, spec.action_space.shape[0], config,
+                               spec.seed)
         data = spec.data
-        if data.rewards is None or data.rewards.ndim != 1:
-            raise ValueError("RCE reads success examples from the 'labeled' view")
         self.tasks = agent_tasks(spec)
         targets = [data.tasks.index(t) for t in self.tasks]
         self.relabel = task_relabeler(spec.suite, len(self.tasks))
@@ -227,13 +273,18 @@ class MultiTaskRCE:
         self.sampler = TaskBalancedSampler(data, targets, batch_size, shared_fraction,
                                            self.relabel)
         self.future = future_rows(data.episode_ids, config.n_step)
-        hit = data.rewards >= 1.0
-        self.success = [np.flatnonzero(hit & (data.task_ids == t)) for t in targets]
-        empty = [task for task, rows in zip(self.tasks, self.success, strict=True)
-                 if not len(rows)]
-        if empty:
-            raise ValueError(f"no reward-1 rows (success examples) for tasks {empty}")
-        # Flat pool of success rows grouped by task, sampled like the sampler's own rows.
+        if success_examples:
+            self.success = list(example_observations(spec).values())
+        else:
+            if data.rewards is None or data.rewards.ndim != 1:
+                raise ValueError("RCE reads success examples from the 'labeled' view")
+            hit = data.rewards >= 1.0
+            rows = [np.flatnonzero(hit & (data.task_ids == t)) for t in targets]
+            empty = [task for task, r in zip(self.tasks, rows, strict=True) if not len(r)]
+            if empty:
+                raise ValueError(f"no reward-1 rows (success examples) for tasks {empty}")
+            self.success = [data.next_observations[r] for r in rows]
+        # Flat pool of success examples grouped by task, sampled like the sampler's own rows.
         self.success_pool = np.concatenate(self.success)
         self.success_sizes = np.array([len(x) for x in self.success])
         self.success_starts = np.r_[0, np.cumsum(self.success_sizes)[:-1]]
@@ -248,7 +299,7 @@ class MultiTaskRCE:
         future = self.data.next_observations[self.future[batch["rows"]]]
         u = rng.random((len(self.tasks), self.per_task))
         pos = self.success_starts[:, None] + np.floor(u * self.success_sizes[:, None]).astype(int)
-        success = self.data.next_observations[self.success_pool[pos.reshape(-1)]]
+        success = self.success_pool[pos.reshape(-1)]
         if self.relabel is not None:
             future = self.relabel(future, batch["target"])
             success = self.relabel(success, self.success_target)

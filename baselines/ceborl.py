@@ -1,0 +1,100 @@
+"""CEBORL: conservative example-based offline RL, the example-based paper's method.
+
+Hatch, Yu et al., "Example-Based Offline RL without Rewards", Sec. 4.2, Eq. 10 and 11, Algorithm
+1. A classifier critic C(s, a) = sigmoid(f(s, a)) is trained by recursive classification of the
+task's success examples S* against the unlabeled data D, plus a conservative term:
+
+    (a) beta (E_{s ~ D, a ~ mu}[C(s, a)] - E_{(s, a) ~ D}[C(s, a)]),   mu uniform on the actions
+    (b) (1 - gamma) E_{s ~ S*, a ~ pi(s)}[CE(C(s, a); 1)]
+    (c) (1 + gamma w) E_{(s, a, s') ~ D}[CE(C(s, a); gamma w / (gamma w + 1))],  w from the target
+        classifier at s' (Eq. 3)
+    policy (Eq. 11): max_pi E_{s ~ D, a ~ pi(s)}[C(s, a)]
+
+Terms (b), (c) and the policy step are the example-based RCE's (`baselines.rce_examples`, the
+learner `baselines.learners.rce.RCE`); CEBORL is that learner with `CEBORL.conservative`, term (a),
+below. The expectation over mu uses ``rce.cql.num_samples`` uniform actions per state (16, App.
+B.2's sample count; Eq. 10 has no logsumexp).
+
+    learner: RCE + term (a)   replay: Pooled   success examples: the run's set (200, App. B.2)
+
+Decisions / deviations:
+- beta is not given in the paper. Default 1.0: Prop. 1 needs beta >= B with B >= p/C, and at
+  any classifier near Eq. 1's solution p = C / (1 - C), so p / C = 1 / (1 - C) > 1: beta = 1 is
+  the smallest value the proposition's condition can hold with. App. B.2's "alpha in CQL: 0.1"
+  belongs to CQL's logsumexp term (ORIL, d-CQL); whether the authors used it as beta is unknown.
+  A sweep of beta at the cpu profile is open (it needs CPU time this change did not have).
+- Term (a) is on probabilities C, as written, and averaged per critic (each critic's own term).
+- The actor keeps RCE's fixed entropy coefficient 1e-4 (App. B.2: no automatic tuning; Eq. 11
+  has none) and its tanh-Gaussian policy; ``n_step`` 1, the one-step target of Eq. 3.
+- Replay rows uniform over the whole unlabeled dataset (no task split: D has no task labels).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+from torch import Tensor
+
+from baselines import CONFIGS
+from baselines.components.sharing import Pooled
+from baselines.learners.rce import RCE, MultiTaskRCE
+from baselines.learners.rce import Config as RCEConfig
+from baselines.rce_examples import EXAMPLE_BASED_RCE
+from benchmark.agent import AgentSpec, method
+
+
+@dataclass(frozen=True)
+class Config:
+    """CEBORL hyperparameters."""
+
+    beta: float = 1.0
+    """Weight of the conservative term (a) of Eq. 10 (not in the paper; our decision, see the
+    module docstring)."""
+    batch_size: int = 256
+    """Replay rows per update, and as many success examples (App. B.2: 256)."""
+    rce: RCEConfig = EXAMPLE_BASED_RCE
+    """Recursive classification settings shared with the example-based RCE (``n_step`` 1, App.
+    B.2's gamma, learning rates, critics, tau; ``cql.num_samples`` uniform actions for term (a);
+    ``cql.cql_alpha`` must stay 0: beta is CEBORL's conservative weight)."""
+
+
+class CEBORL(RCE):
+    """The RCE learner whose conservative term is Eq. 10 (a).
+
+    Args:
+        observation_space: The env's observation space.
+        act_dim: Action size.
+        config: RCE learner settings (``cql.cql_alpha`` 0).
+        seed: Seeds the learner.
+        beta: Weight of term (a).
+    """
+
+    def __init__(self, observation_space: Any, act_dim: int, config: RCEConfig, seed: int,
+                 beta: float):
+        if config.cql.cql_alpha != 0.0:
+            raise ValueError("CEBORL's conservative weight is beta; leave rce.cql.cql_alpha at 0")
+        if beta < 0.0:
+            raise ValueError(f"beta must be >= 0, got {beta}")
+        super().__init__(observation_space, act_dim, config, seed)
+        self.beta = beta
+
+    def conservative(self, obs: Tensor, actions: Tensor, pi_obs: tuple[Tensor, Tensor],
+                     pi_next: tuple[Tensor, Tensor], noise: dict[str, Tensor]
+                     ) -> tuple[Tensor, Tensor, dict[str, Tensor]]:
+        """Term (a): beta (mean_j C(s, a_j ~ U) - C(s, a)) per critic, in one critic pass."""
+        f = self.critic(obs, torch.cat([actions.unsqueeze(1), noise["uniform"]], dim=1))
+        c = torch.sigmoid(f)  # (E, B, 1 + N)
+        term = (c[..., 1:].mean(-1) - c[..., 0]).mean(-1)  # (E,)
+        return f[..., 0], self.beta * term, {"critic/c_uniform_mean": c[..., 1:].mean().detach(),
+                                              "critic/conservative_gap": term.mean().detach()}
+
+
+@method(name="ceborl", config=Config, view="unlabeled", success_examples=True, configs=CONFIGS)
+def make(config: Config, spec: AgentSpec) -> MultiTaskRCE:
+    """Build a CEBORL agent."""
+    return MultiTaskRCE(spec, config.rce, config.batch_size, Pooled.shared_fraction,
+                        success_examples=True,
+                        learner=functools.partial(CEBORL, beta=config.beta))
