@@ -119,3 +119,22 @@ def test_bc_smoke_end_to_end_on_doordrawer(tmp_path, monkeypatch):
     rerun = cli.invoke(app, ["run", "--profile", "smoke", "--suite", "doordrawer", "--methods",
                              "bc", "--results", str(results)])
     assert "2 done, 0 to run" in rerun.output
+
+
+def test_example_based_table_names_registered_methods():
+    from benchmark.tables.specs import TABLES as SPECS
+
+    (eb,) = [s for s in SPECS if s.id == "eb_table1"]
+    assert {m for m, _ in eb.methods} <= set(methods())
+
+
+@pytest.mark.slow
+def test_example_based_smoke_result_fills_its_cell(tmp_path):
+    """One CEBORL smoke run (one task, one seed) through the runner renders in Table 1."""
+    execute(plan("smoke", ["multimodal"], ["ceborl"], seeds=[0], tasks=["door-open"]),
+            results_root=tmp_path / "results", work_root=tmp_path / "work",
+            show_progress=False, threads=1)
+    render("smoke", tmp_path / "results", tmp_path / "tables", curves=False)
+    eb = (tmp_path / "tables" / "smoke" / "eb_table1.md").read_text()
+    (row,) = [line for line in eb.splitlines() if line.startswith("| CEBORL |")]
+    assert "[1/2 seeds]" in row and NOT_IMPLEMENTED not in row
