@@ -164,6 +164,8 @@ class LearnedClassifier:
             raise ValueError("kind 'examples' labels every row (relabel_own=True)")
         self.kind, self.relabel_own, self.config = kind, relabel_own, config
         self.examples = examples
+        if kind == "examples":
+            self.view = "unlabeled"  # its positives are the success examples, not labels
         self.net: MLP | None = None
 
     def setup(self, data: Any, relabel: Relabel | None, seed: int) -> None:
