@@ -20,6 +20,7 @@ from baselines.learners.rce import RCE
 from baselines.learners.rce import Config as RCEConfig
 from benchmark import protocol
 from benchmark.agent import AgentSpec, load_method, run_config
+from benchmark.data import get
 from benchmark.evaluate import make_env
 from benchmark.runner.loop import load_data
 
@@ -30,6 +31,8 @@ TASK = "door-open"
 @cache
 def _loaded(name: str):
     p = protocol.get("multimodal", "smoke")
+    for dataset_id in (p.dataset_id, p.success_examples_id):
+        get(dataset_id)  # present in a fresh cache too (downloaded or regenerated)
     m = load_method(name)
     data, examples, _ = load_data(m, p, TASK)
     return p, data, examples
