@@ -16,6 +16,9 @@ suite shares. Profiles:
         tables say how many.
     ``smoke``: CI plumbing; a few hundred steps, 2 seeds, 2 episodes, the tiny datasets. Its numbers
         mean nothing and are never compared with a paper.
+    ``ci``: the regression check's size (`benchmark.regression`): the toy suite only, a thousand
+        updates with small networks, minutes for every reference baseline on 2 cores. Its numbers
+        say only "the learners still learn"; no paper suite has it, so it never reaches a table.
 
 Scoring is always by position (the final `scored_checkpoints` checkpoints), never by picking the
 best checkpoint. The success metric is `ANY_STEP`: an episode counts as a success when
@@ -32,7 +35,7 @@ import hashlib
 import json
 from dataclasses import dataclass
 
-PROFILES = ("smoke", "cpu", "paper")
+PROFILES = ("smoke", "cpu", "paper", "ci")
 
 #: Success metric name: an episode succeeds if ``info["success"]`` is true at any step.
 ANY_STEP = "any_step"

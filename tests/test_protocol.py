@@ -31,7 +31,9 @@ def test_every_protocol_is_consistent(suite, profile):
     try:
         p = protocol.get(suite, profile)
     except KeyError:
-        assert suite == "toy"
+        assert profile not in protocol.suites()[suite].profiles
+        # The toy suite lacks the table profiles; only the toy suite has ci.
+        assert suite == "toy" or profile == "ci"
         return
     assert p.profile == profile and p.suite == suite
     assert p.scored_steps == p.checkpoint_steps[-p.scored_checkpoints:]

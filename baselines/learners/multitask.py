@@ -198,16 +198,38 @@ class MultiTaskCQL:
         return batch
 
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
-        """Sharing weights from the current critics, then one weighted CQL step."""
+        """Sharing weights from the current critics, then one weighted CQL step.
+
+        Besides the learner's scalars: ``reward/own_mean`` and ``reward/shared_mean`` (the
+        training reward of own and shared rows) and, when the batch shares rows,
+        ``sharing/q_shared_minus_own``: mean min_e Q(s, a, target) of the shared rows minus that
+        of the own rows, before the step (CDS's Delta with the mean for the percentile). Shared
+        rows are other tasks' behaviour seen as the target task, so it is negative once the
+        critic tells tasks apart; a shared row that kept its source task's indicator would be
+        valued as its own task's data and pull it toward 0 (the regression check watches it).
+        Costs one forward of the critics at the batch's data actions (CDS/CUDS compute it for
+        their weights anyway).
+        """
         t = {k: torch.from_numpy(np.ascontiguousarray(batch[k])) for k in
              ("observations", "actions", "rewards", "next_observations", "terminated")}
         own = torch.from_numpy(batch["own"])
-        weights = self.sharing.weights(
-            lambda: self.learner.q_values(t["observations"], t["actions"]), own, len(self.tasks))
+        computed: list[torch.Tensor] = []
+
+        def q_values() -> torch.Tensor:  # pre-step min_e Q of the rows, computed at most once
+            if not computed:
+                computed.append(self.learner.q_values(t["observations"], t["actions"]))
+            return computed[0]
+
+        weights = self.sharing.weights(q_values, own, len(self.tasks))
+        shared = ~own
+        q_gap = (float(q_values()[shared].mean() - q_values()[own].mean())
+                 if shared.any() and own.any() else None)
         info = self.learner.update(t, weights=weights)
         r = t["rewards"]
         info["reward/own_mean"] = float(r[own].mean()) if own.any() else 0.0
-        info["reward/shared_mean"] = float(r[~own].mean()) if (~own).any() else 0.0
+        info["reward/shared_mean"] = float(r[shared].mean()) if shared.any() else 0.0
+        if q_gap is not None:
+            info["sharing/q_shared_minus_own"] = q_gap
         info.update(getattr(self.sharing, "last", {}))
         return info
 

@@ -50,6 +50,7 @@ PROFILE_NOTES = {
     "smoke": "smoke checks the plumbing in minutes: its numbers mean nothing.",
     "cpu": "cpu: state-based, reduced training steps and (where configured) smaller networks.",
     "paper": "paper: the papers' settings.",
+    "ci": "ci: the regression check's size (toy suite only): its numbers mean nothing.",
 }
 
 #: Line colours of the learning curves (colour-blind safe, Okabe-Ito then Tol).

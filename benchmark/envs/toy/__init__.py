@@ -7,8 +7,18 @@ record below with its one suite. Its dataset ``toy/reach-v1`` is an ordinary dat
 read by the same `benchmark.data.load` as every other. Adding a domain means adding a folder like
 this one and its dataset specs (docs/ARCHITECTURE.md, "Adding a domain").
 
-Suite ``toy`` (profile ``smoke`` only): two tasks, one task-conditioned agent per seed, 40 steps,
-3 evaluation episodes; for tests and an outside method's first end-to-end check, never in a table.
+Suite ``toy``: two tasks, one task-conditioned agent per seed, never in a table. Profiles:
+    ``smoke``: 40 steps, 3 evaluation episodes; for tests and an outside method's first end-to-end
+        check (plumbing only).
+    ``ci``: the regression check of the reference baselines (`benchmark.regression`), with the
+        small configs of baselines/configs/toy-ci.toml. 1000 updates, checkpoints every 200, the
+        final two scored, 10 episodes each (20 per task score). Measured on the 2-core Skylake-SP
+        machine with those configs: No Sharing's two tasks were at 0.0-0.7 success after 400
+        updates (seeds 0-2) and at 1.0 from 800 on (seeds 3-5); Sharing All, UDS, CDS, CUDS,
+        Reward Predictor and VICE (seeds 0-1) and RCE (seeds 0-3) at 0.8-1.0 by 800 and 1.0 at
+        1000; random at 0.0-0.2; so 1000 with the last two scored gives a score that a broken
+        learner does not reach. Five seeds: the bands are made from all five (``rewardless
+        regression update``; leaderboard/regression/bands.json), the check runs the first two.
 """
 
 from __future__ import annotations
@@ -25,9 +35,15 @@ EPISODE_STEPS = 20
 SUITE = Suite(
     name="toy", domain="toy", multitask=True, dataset_id="toy/reach-v1",
     success_examples_id=None, in_tables=False,
-    profiles={"smoke": Settings(
-        images=False, train_steps=40, checkpoint_every=10, scored_checkpoints=2, eval_episodes=3,
-        seeds=(0, 1), source="toy suite (plumbing only)")},
+    profiles={
+        "smoke": Settings(
+            images=False, train_steps=40, checkpoint_every=10, scored_checkpoints=2,
+            eval_episodes=3, seeds=(0, 1), source="toy suite (plumbing only)"),
+        "ci": Settings(
+            images=False, train_steps=1000, checkpoint_every=200, scored_checkpoints=2,
+            eval_episodes=10, seeds=(0, 1, 2, 3, 4),
+            source="toy suite, regression check of the baselines (module docstring)"),
+    },
 )
 
 DOMAIN = register(Domain(
