@@ -21,6 +21,7 @@ from rich.progress import (
 from rich.table import Table
 
 from benchmark.errors import RewardlessError
+from benchmark.regression import app as regression_app
 
 app = typer.Typer(help="Rewardless: reproducible offline RL without rewards.", no_args_is_help=True)
 datasets_app = typer.Typer(
@@ -31,6 +32,7 @@ leaderboard_app = typer.Typer(help="Build the static leaderboard site.", no_args
 app.add_typer(leaderboard_app, name="leaderboard")
 submit_app = typer.Typer(help="Check and add outside submissions.", no_args_is_help=True)
 app.add_typer(submit_app, name="submit")
+app.add_typer(regression_app, name="regression")
 
 
 def _mount_runner() -> None:
