@@ -461,6 +461,8 @@ def measure(methods: Sequence[str], seeds: Sequence[int], workers: int,
         results: Keep the result files here (default: a temporary folder, removed).
         show_progress: Show the runner's progress.
     """
+    import torch
+
     from benchmark.agent import config_hash, load_method, run_config
     from benchmark.data import get
     from benchmark.results import load_result
@@ -475,11 +477,14 @@ def measure(methods: Sequence[str], seeds: Sequence[int], workers: int,
     with tempfile.TemporaryDirectory(prefix="rewardless-regression-") as tmp:
         root = Path(results) if results is not None else Path(tmp) / "results"
         t0 = time.perf_counter()
+        threads = torch.get_num_threads()  # restored: in-process runs (workers=1) pin them
         try:
             execute(runs, workers=workers, results_root=root, work_root=Path(tmp) / "runs",
                     threads=THREADS, show_progress=show_progress)
         except RunFailures as err:
             errors = [(by_key[k].method, by_key[k].seed, e) for k, e in err.failures]
+        finally:
+            torch.set_num_threads(threads)
         wall = time.perf_counter() - t0
         out: dict[str, dict[int, Metrics]] = {}
         for r in runs:
@@ -572,12 +577,12 @@ def update(bands_path: Path, seeds: Sequence[int], methods: Sequence[str] | None
 
     old = read_bands(bands_path) if Path(bands_path).exists() else None
     names = list(methods) if methods else reference_methods()
+    code = provenance.code_version()  # of the code that runs (the tree may change meanwhile)
+    now = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
     m = measure(names, seeds, workers, None, show_progress)
     if m.errors:
         raise RunsFailed("runs failed, no bands written:\n" + "\n".join(
             f"  {n} seed {s}: {e}" for n, s, e in m.errors))
-    code = provenance.code_version()
-    now = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
     kept = dict(old.methods) if old is not None and methods else {}
     if old is not None and old.protocol_hash != protocol_mod.get(SUITE, PROFILE).hash and kept:
         raise RewardlessError(f"{bands_path}: the protocol changed since its bands were made; "
