@@ -4,15 +4,23 @@ PROFILE ?= smoke
 WORKERS ?= 2
 export MUJOCO_GL ?= egl
 
-.PHONY: install test lint bench data tables site reproduce-tables wheel-check clean
+.PHONY: install test regression regression-update lint bench data tables site reproduce-tables \
+	wheel-check clean
 
 install:  ## create .venv with the pinned versions behind every published number
 	test -x $(PY) || python3.11 -m venv .venv || python3 -m venv .venv
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -c constraints.txt -e '.[dev]'
 
-test:
-	$(PY) -m pytest -q -x --timeout=900
+test:  ## the test suite, without the regression check's mutation test (make regression runs it)
+	$(PY) -m pytest -q -x --timeout=900 -m "not regression"
+
+regression:  ## retrain every reference baseline (toy suite, ci profile) against the committed bands, then show the check catches injected bugs
+	$(PY) -m benchmark.cli regression check --workers $(WORKERS)
+	$(PY) -m pytest -q -x --timeout=900 -m regression tests/test_regression_mutations.py
+
+regression-update:  ## remake leaderboard/regression/bands.json from seeds 0-4; commit it saying why the bands moved
+	$(PY) -m benchmark.cli regression update --seeds 0-4 --workers $(WORKERS)
 
 wheel-check:  ## build the wheel, install it in a fresh venv outside the checkout, run the toy suite
 	.ci/wheel-smoke $(PY)

@@ -39,6 +39,7 @@ import datetime as dt
 import json
 import shlex
 import statistics
+import subprocess
 import tempfile
 import time
 from collections.abc import Iterable, Sequence
@@ -620,10 +621,22 @@ def _methods(text: str | None) -> list[str] | None:
     return [m.strip() for m in text.split(",") if m.strip()] if text else None
 
 
-def _provenance(bands: BandFile) -> str:
+def _provenance(bands: BandFile, path: Path) -> str:
     hw = bands.hardware
-    return (f"made at code {bands.code_version} on {hw.get('cpu', '?')} ({hw.get('cores', '?')} "
+    text = (f"made at code {bands.code_version} on {hw.get('cpu', '?')} ({hw.get('cores', '?')} "
             f"cores), {bands.made_at}, by `{bands.command}`")
+    change = last_change(path)
+    return text + (f"; last committed in {change}" if change else "")
+
+
+def last_change(path: Path) -> str | None:
+    """``<commit> <date> <subject>`` of the last commit that changed `path`, if git knows it."""
+    try:
+        out = subprocess.run(["git", "log", "-1", "--format=%h %cs %s", "--", Path(path).name],
+                             cwd=Path(path).parent, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
 
 
 @app.command("check")
@@ -648,7 +661,7 @@ def check_command(
     file = read_bands(path)
     seed_list = parse_seeds(seeds)
     typer.echo(f"regression check: {SUITE}/{PROFILE}, seeds {','.join(map(str, seed_list))}, "
-               f"bands {path}\n  ({_provenance(file)})")
+               f"bands {path}\n  ({_provenance(file, path)})")
     report = check(path, _methods(methods), seed_list, workers, results)
     if json_out is not None:
         write_atomic(json_out, json.dumps(report.to_dict(), indent=1) + "\n")
