@@ -511,6 +511,7 @@ class CheckReport:
         methods: The methods checked.
         seeds: The seeds run.
         wall_time_s: Wall time of the runs.
+        measured: Method -> seed -> the metrics its run gave.
     """
 
     failures: list[Failure]
@@ -518,6 +519,7 @@ class CheckReport:
     methods: list[str]
     seeds: list[int]
     wall_time_s: float
+    measured: dict[str, dict[int, Metrics]]
 
     @property
     def passed(self) -> bool:
@@ -528,7 +530,9 @@ class CheckReport:
         """A JSON-ready dict (``--json``)."""
         return {"passed": self.passed, "checked": self.checked, "methods": self.methods,
                 "seeds": self.seeds, "wall_time_s": round(self.wall_time_s, 1),
-                "failures": [vars(f) for f in self.failures]}
+                "failures": [vars(f) for f in self.failures],
+                "measured": {m: {str(s): v for s, v in runs.items()}
+                             for m, runs in self.measured.items()}}
 
 
 def check(bands_path: Path, methods: Sequence[str] | None = None,
@@ -559,7 +563,7 @@ def check(bands_path: Path, methods: Sequence[str] | None = None,
     found, checked = compare(bands, m.metrics, m.config_hashes,
                              protocol_mod.get(SUITE, PROFILE).hash,
                              [n for n in names if n in registered])
-    return CheckReport(failures + found, checked, names, list(seeds), m.wall_time_s)
+    return CheckReport(failures + found, checked, names, list(seeds), m.wall_time_s, m.metrics)
 
 
 def update(bands_path: Path, seeds: Sequence[int], methods: Sequence[str] | None = None,
@@ -685,11 +689,13 @@ def check_command(
 
 
 def _print_values(file: BandFile, report: CheckReport) -> None:
-    """Every band of the checked methods (``--verbose``)."""
+    """Every band of the checked methods and what each seed gave (``--verbose``)."""
     for name in report.methods:
         mb = file.methods.get(name)
+        runs = report.measured.get(name, {})
         for metric, b in sorted(mb.metrics.items()) if mb else []:
-            typer.echo(f"      {name:<17} {metric:<28} [{_fmt(b.lo)}, {_fmt(b.hi)}]")
+            got = "  ".join(f"seed {s}: {_value(r.get(metric))}" for s, r in sorted(runs.items()))
+            typer.echo(f"      {name:<17} {metric:<28} [{_fmt(b.lo)}, {_fmt(b.hi)}]  {got}")
 
 
 @app.command("update")

@@ -16,9 +16,11 @@ Suite ``toy``: two tasks, one task-conditioned agent per seed, never in a table.
         machine with those configs: No Sharing's two tasks were at 0.0-0.7 success after 400
         updates (seeds 0-2) and at 1.0 from 800 on (seeds 3-5); Sharing All, UDS, CDS, CUDS,
         Reward Predictor and VICE (seeds 0-1) and RCE (seeds 0-3) at 0.8-1.0 by 800 and 1.0 at
-        1000; random at 0.0-0.2; so 1000 with the last two scored gives a score that a broken
-        learner does not reach. Five seeds: the bands are made from all five (``rewardless
-        regression update``; leaderboard/regression/bands.json), the check runs the first two.
+        1000, ORIL and d-CQL (seed 0) too; random at 0.0-0.2; so 1000 with the last two scored
+        gives a score that a broken learner does not reach. Not yet CEBORL and the
+        example-based RCE (seed 0: 1.0 / 0.0 and 0.0 / 0.0; their ci config is still open).
+        Five seeds: the bands are made from all five (``rewardless regression update``;
+        leaderboard/regression/bands.json), the check runs the first two.
 """
 
 from __future__ import annotations
