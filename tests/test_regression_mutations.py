@@ -27,8 +27,8 @@ MUTATIONS = {
     "conservative-sign-flipped": ([
         ("learners/cql.py", "conservative = c.cql_alpha * gap",
          "conservative = -c.cql_alpha * gap"),
-        ("learners/rce.py", "critic_loss = (classifier + c.cql_alpha * gap).sum()",
-         "critic_loss = (classifier - c.cql_alpha * gap).sum()"),
+        ("learners/rce.py", 'return f_data, c.cql_alpha * gap, {"critic/cql_gap"',
+         'return f_data, -c.cql_alpha * gap, {"critic/cql_gap"'),
     ], ["no-sharing", "rce"]),
     # Every training reward of the multi-task CQL agents is 0 (No Sharing still scores 1.0 on
     # toy: only its statistics show it).
