@@ -209,12 +209,13 @@ def reproduce(
                          "never writes into the results it is compared with")
     tables_out = results.parent / "tables"
     committed = collect(reference, profile, strict=False)
-    from benchmark.agent import methods as installed
+    from benchmark.agent import methods
 
+    installed = methods()  # the entry-point scan, once
     runs = []  # what the tables need, and every installed method the reference has results of
     for s in paper_suites():
         ms = dict.fromkeys([*table_methods(s), *sorted(m for suite, m in committed.runs
-                                                        if suite == s and m in installed())])
+                                                        if suite == s and m in installed)])
         runs += plan(profile, [s], list(ms))
     reused = [r.key for r in runs if is_done(r, results)]
     if reused:
