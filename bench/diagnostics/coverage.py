@@ -3,14 +3,16 @@
 UDS and CUDS can only give the critic an action contrast at a state if some shared (relabeled,
 reward 0) rows lie near it. This measures, for the evaluation start states of door-close and
 drawer-open (the protocol's reset seeds), the L2 distance on the 39-d state (no task one-hot) to
-the nearest row of each task's data in doordrawer/multitask-v1, and how many rows lie within
-0.05 and 0.1, median over the 10 start states. Writes docs/diagnostics/data/coverage.json.
+the nearest row of each task's data in a door/drawer dataset (default doordrawer/multitask-v1),
+and how many rows lie within 0.05 and 0.1, median over the 10 start states. Writes
+docs/diagnostics/data/coverage.json (v1) or coverage-<version>.json.
 
-    MUJOCO_GL=egl .venv/bin/python bench/diagnostics/coverage.py
+    MUJOCO_GL=egl .venv/bin/python bench/diagnostics/coverage.py [--dataset doordrawer/multitask-v2]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from pathlib import Path
@@ -31,12 +33,15 @@ STATE_DIM = 39  # the Meta-World state before the task one-hot
 
 def main() -> None:
     """Measure and print the table; write the JSON."""
-    data = load("doordrawer/multitask-v1", view=views.oracle())
+    parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
+    parser.add_argument("--dataset", default="doordrawer/multitask-v1")
+    dataset = parser.parse_args().dataset
+    data = load(dataset, view=views.oracle())
     states = torch.tensor(np.asarray(data.observations)[:, :STATE_DIM])
     task_ids = np.asarray(data.task_ids)
     p = protocol.get("doordrawer", "cpu")
     env = make_env(p)
-    out = {"dataset": "doordrawer/multitask-v1", "metric": "L2 on the 39-d state",
+    out = {"dataset": dataset, "metric": "L2 on the 39-d state",
            "cpu": hardware()["cpu"], "starts": {}}
     for task in ("door-close", "drawer-open"):
         starts = torch.tensor(np.array([env.reset(seed=int(s), options={"task": task})[0]
@@ -55,7 +60,9 @@ def main() -> None:
             print(f"  {name:13s} {r['rows']:7d} rows  nearest {r['nearest_median']:.3f}  "
                   f"within 0.05: {r['within_0.05_median']:.0f}  within 0.1: "
                   f"{r['within_0.1_median']:.0f}")
-    path = ROOT / "docs" / "diagnostics" / "data" / "coverage.json"
+    version = dataset.rpartition("-")[2]
+    name = "coverage.json" if version == "v1" else f"coverage-{version}.json"
+    path = ROOT / "docs" / "diagnostics" / "data" / name
     path.write_text(json.dumps(out, indent=1) + "\n")
 
 

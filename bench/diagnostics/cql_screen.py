@@ -40,7 +40,8 @@ steps, are skipped; raising an entry's steps continues it from its checkpoint):
     nohup nice .venv/bin/python bench/diagnostics/cql_screen.py \
         --queue bench/diagnostics/queue.json &
     entry: {"name": "...", "method": "no-sharing", "set": {"lagrange": true}, "steps": 20000,
-            "reward_shift": [0.5, 4.0], "seed": 0, "episodes": 10}
+            "reward_shift": [0.5, 4.0], "seed": 0, "episodes": 10,
+            "dataset": "doordrawer/multitask-v2"}  (default: the cpu protocol's dataset)
 """
 
 from __future__ import annotations
@@ -221,6 +222,8 @@ def run_one(entry: dict) -> None:
     except ImportError:  # a frozen copy of older code
         pass
     p = protocol_mod.get("doordrawer", "cpu")
+    if entry.get("dataset"):  # another version of the suite's data (e.g. multitask-v2)
+        p = dataclasses.replace(p, dataset_id=entry["dataset"])
     if entry.get("episodes"):
         p = dataclasses.replace(p, eval_episodes=int(entry["episodes"]))
     m = load_method(METHODS.get(method_name, method_name))
@@ -257,7 +260,8 @@ def run_one(entry: dict) -> None:
     else:
         log.write({"event": "start", "name": name, "method": method_name, "seed": seed,
                    "steps": steps, "eval_every": eval_every, "diag_every": diag_every,
-                   "eval_episodes": p.eval_episodes, "overrides": overrides,
+                   "eval_episodes": p.eval_episodes, "dataset": p.dataset_id,
+                   "overrides": overrides,
                    "reward_shift": shift, "config": config_to_dict(cfg),
                    "cpu": cpu_model(), "torch": torch.__version__, "code": str(CODE),
                    "commit": (CODE / "COMMIT").read_text().strip()

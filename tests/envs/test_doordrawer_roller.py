@@ -138,3 +138,23 @@ def test_images_are_aligned_with_observations():
     assert ep.images.shape == (EPISODE_STEPS + 1, 64, 64, 3) and ep.images.dtype == np.uint8
     assert ep.images[0].std() > 0 and not np.array_equal(ep.images[0], ep.images[-1])
     r.env.close()
+
+
+def test_start_option_places_one_task_at_another_tasks_start(roller):
+    """``start``: door-open data from door-close's start (door open), one-hot and reward door-open."""
+    base = roller.rollout("door-open", Behaviour("random"), 4)
+    moved = roller.rollout("door-open", Behaviour("random", params=(("start", 1),)), 4)
+    close = roller.rollout("door-close", Behaviour("random"), 4)
+    assert moved.task_id == 0 and moved.policy == "random(noise=0,start=1)"
+    np.testing.assert_array_equal(moved.observations[:, -4:], np.tile([1, 0, 0, 0], (201, 1)))
+    # The first state is door-close's own start for this seed (same draws), not door-open's.
+    np.testing.assert_array_equal(moved.observations[0, :39], close.observations[0, :39])
+    assert np.abs(moved.observations[0, :39] - base.observations[0, :39]).max() > 0.1
+    # The episode's task is door-open: the door starts wide open, so it is solved at step 0
+    # (rewards are the oracle labels of all four tasks, column 0 is door-open's).
+    assert moved.successes[0, 0] and not close.successes[0, 1] and moved.rewards[0, 0] == 1.0
+
+
+def test_start_option_is_checked(roller):
+    with pytest.raises(ValueError, match="start"):
+        roller.rollout("door-open", Behaviour("random", params=(("start", 4),)), 0)

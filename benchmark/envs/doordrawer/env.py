@@ -313,12 +313,21 @@ class DoorDrawerEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Reset to a randomized start of the task; ``options={"task": name}`` switches task."""
+        """Reset to a randomized start of the task.
+
+        ``options={"task": name}`` switches the task (one-hot, reward). ``options={"start": name}``
+        starts this one episode from another task's start configuration (its hand start, door
+        angle and drawer position) while the task stays: how a dataset puts one task's behaviour
+        data at another task's start states (multitask-v2). The random draws are the same either
+        way, so a seed gives the same object placement whatever the start.
+        """
         super().reset(seed=seed)
-        if options and "task" in options:
+        options = options or {}
+        if "task" in options:
             self.task_id = self._task_index(options["task"])
+        start = self._task_index(options["start"]) if "start" in options else self.task_id
         rng = self.np_random
-        hand = HAND_INITS[self.task_id] + rng.uniform(-HAND_NOISE, HAND_NOISE)
+        hand = HAND_INITS[start] + rng.uniform(-HAND_NOISE, HAND_NOISE)
         door_pos = rng.uniform(DOOR_LOW, DOOR_HIGH)
         drawer_pos = rng.uniform(DRAWER_LOW, DRAWER_HIGH)
 
@@ -334,8 +343,8 @@ class DoorDrawerEnv(gym.Env):
         mujoco.mj_step(m, d, nstep=50 * FRAME_SKIP)
         # Then place the objects (as Meta-World does after the hand reset).
         self.set_joint_positions(
-            door=DOOR_OPEN_ANGLE if self.task == "door-close" else 0.0,
-            drawer=DRAWER_OPEN_POS if self.task == "drawer-close" else 0.0,
+            door=DOOR_OPEN_ANGLE if DOORDRAWER_TASKS[start] == "door-close" else 0.0,
+            drawer=DRAWER_OPEN_POS if DOORDRAWER_TASKS[start] == "drawer-close" else 0.0,
         )
         self._prev = self._frame()
         self._steps = 0

@@ -29,6 +29,13 @@ action before clipping to [-1, 1]):
     workspace and bumps into the door and the drawer, unlike uniform random actions, which keep
     the hand within about 10 cm of its start.
 
+Every behaviour also takes ``start`` (default -1 = the episode's own task): index into
+`DOORDRAWER_TASKS` of the task whose start configuration (hand start, door angle, drawer
+position; `DoorDrawerEnv.reset`'s ``start`` option) the episode begins from, while its task
+(one-hot, rewards) stays. E.g. uniform random actions from door-close's start inside door-open
+data put reward-0 door-open transitions at the very states the door-close demonstrations start
+from (multitask-v2).
+
 Every behaviour also takes ``attempts`` (default 1): roll out up to that many times and return
 the first episode whose task was solved at some step (rejection sampling; the last attempt if none
 was). Attempt k > 0 resets with a seed derived from ``(seed, k)`` of the same parity as ``seed``
@@ -71,9 +78,9 @@ _EXPERTS = {
     "drawer-close": SawyerDrawerCloseV3Policy,
 }
 _PARAMS = {
-    "expert": {"truncate", "other_task", "attempts"},
-    "random": {"attempts"},
-    "waypoints": {"segments", "attempts"},
+    "expert": {"truncate", "other_task", "attempts", "start"},
+    "random": {"attempts", "start"},
+    "waypoints": {"segments", "attempts", "start"},
 }
 _WAYPOINT_GAIN = 10.0
 
@@ -126,7 +133,11 @@ class Roller:
     def _rollout(self, task: str, behaviour: Behaviour, seed: int) -> Episode:
         act = self._policy(task, behaviour, seed)
         env = self.env
-        obs, _ = env.reset(seed=seed, options={"task": task})
+        options = {"task": task}
+        start = int(behaviour.param("start", -1))
+        if start >= 0:
+            options["start"] = DOORDRAWER_TASKS[start]
+        obs, _ = env.reset(seed=seed, options=options)
         with warnings.catch_warnings():
             # Meta-World's move() warns whenever a gain saturates the action; it always does.
             warnings.simplefilter("ignore")
@@ -138,6 +149,8 @@ class Roller:
     def _policy(self, task: str, behaviour: Behaviour, seed: int) -> Callable[[int], np.ndarray]:
         """Return ``act(t) -> (4,) float32`` for this episode (reads the env's current state)."""
         behaviour.check("door/drawer", task, DOORDRAWER_TASKS, _PARAMS)
+        if not -1 <= int(behaviour.param("start", -1)) < len(DOORDRAWER_TASKS):
+            raise ValueError(f"start must be -1 or < {len(DOORDRAWER_TASKS)}")
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
         noise = float(behaviour.noise)
         env = self.env
