@@ -93,7 +93,7 @@ class BCAgent:
         self.optimizer.load_state_dict(state["optimizer"])
 
 
-@method(name="bc", config=Config, view="unlabeled", configs=CONFIGS)
+@method(name="bc", config=Config, view="unlabeled", configs=CONFIGS, task_agnostic=True)
 def make(config: Config, spec: AgentSpec) -> BCAgent:
     """Build a BC agent."""
     return BCAgent(config, spec)

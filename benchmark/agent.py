@@ -60,14 +60,25 @@ class DataRequest:
     Attributes:
         view: One of `VIEWS`.
         success_examples: Also load the success examples of the run's task(s).
+        task_agnostic: The method's training never depends on the run's task (it reads the
+            unlabeled view and no success examples, e.g. BC in multimodal Meta-World: "unable to
+            determine which task ... it is supposed to perform", example-based paper Sec. 5.1).
+            In a per-task suite the runner then trains it ONCE per seed and evaluates that agent
+            on every task, instead of training the same thing once per task
+            (`benchmark.runner.plan.share_training`).
     """
 
     view: str = "unlabeled"
     success_examples: bool = False
+    task_agnostic: bool = False
 
     def __post_init__(self) -> None:
         if self.view not in VIEWS:
             raise ValueError(f"unknown view {self.view!r}; expected one of {VIEWS}")
+        if self.task_agnostic and (self.view != "unlabeled" or self.success_examples):
+            raise ValueError("a task-agnostic method reads the unlabeled view and no success "
+                             f"examples (got view {self.view!r}, success_examples "
+                             f"{self.success_examples}): anything else tells it the task")
 
 
 @dataclass(frozen=True)
@@ -184,7 +195,7 @@ _REGISTRY: dict[str, Method] = {}
 
 def method(
     name: str, config: type, view: str = "unlabeled", success_examples: bool = False,
-    configs: str | None = None,
+    configs: str | None = None, task_agnostic: bool = False,
 ) -> Callable[[Callable[[Any, AgentSpec], Agent]], Method]:
     """Decorator that turns a factory ``make(config, spec) -> Agent`` into a registered `Method`.
 
@@ -195,6 +206,8 @@ def method(
         success_examples: Whether the method needs success examples.
         configs: Package holding the method's per-suite/profile override files
             ``<suite>-<profile>.toml`` (`benchmark.configs`); None: always its defaults.
+        task_agnostic: Its training never depends on the run's task (`DataRequest`): in a
+            per-task suite one training per seed serves every task.
 
     Raises:
         ValueError: The name is malformed or belongs to another registered factory.
@@ -203,7 +216,8 @@ def method(
         raise ValueError(f"method name {name!r} must match {NAME_PATTERN.pattern}")
     if not (dataclasses.is_dataclass(config) and config.__dataclass_params__.frozen):
         raise TypeError(f"{name}: config must be a frozen dataclass, got {config!r}")
-    request = DataRequest(view=view, success_examples=success_examples)
+    request = DataRequest(view=view, success_examples=success_examples,
+                          task_agnostic=task_agnostic)
 
     def wrap(make: Callable[[Any, AgentSpec], Agent]) -> Method:
         m = Method(name=name, make=make, config=config, data=request, configs=configs)

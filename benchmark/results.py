@@ -125,6 +125,10 @@ class RunResult(_Strict):
     started_at: str
     finished_at: str
     checkpoints: list[CheckpointRecord]
+    trained_with: list[str] | None = None
+    """The tasks one training served (a task-agnostic method in a per-task suite,
+    `benchmark.runner.plan.share_training`): each of their result files holds the same agent's
+    evaluations on its own task. None: this run was trained for this file alone."""
 
     @property
     def diverged_at(self) -> int | None:
@@ -139,6 +143,9 @@ class RunResult(_Strict):
         steps = [c.step for c in self.checkpoints]
         if steps != list(range(p["checkpoint_every"], p["train_steps"] + 1, p["checkpoint_every"])):
             raise ValueError(f"checkpoint steps {steps} do not match the protocol")
+        if self.trained_with is not None and (p["multitask"] or self.task not in self.trained_with):
+            raise ValueError(f"trained_with {self.trained_with} needs a per-task run of one of "
+                             f"those tasks (task {self.task!r})")
         tasks = list(p["tasks"]) if p["multitask"] else [self.task]
         seeds = list(range(protocol_mod.EVAL_SEED_BASE, protocol_mod.EVAL_SEED_BASE
                            + p["eval_episodes"]))

@@ -32,8 +32,8 @@ def test_every_protocol_is_consistent(suite, profile):
         p = protocol.get(suite, profile)
     except KeyError:
         assert profile not in protocol.suites()[suite].profiles
-        # The toy suite lacks the table profiles; only the toy suite has ci.
-        assert suite == "toy" or profile == "ci"
+        # The toy suites (never in a table) lack the table profiles; only the toy suite has ci.
+        assert not protocol.suites()[suite].in_tables or profile == "ci"
         return
     assert p.profile == profile and p.suite == suite
     assert p.scored_steps == p.checkpoint_steps[-p.scored_checkpoints:]

@@ -20,7 +20,7 @@ from benchmark import paths
 from benchmark.processes import worker_pool
 from benchmark.results import RESULTS_ROOT
 from benchmark.runner import loop as execute_mod
-from benchmark.runner.plan import RunSpec, pending
+from benchmark.runner.plan import RunSpec, pending, share_training
 
 
 class RunFailures(RuntimeError):
@@ -105,7 +105,7 @@ def execute(
         show_progress: Show a rich progress bar.
         threads: torch threads per run (default: `threads_per_worker`).
     """
-    todo = pending(runs, results_root)
+    todo = share_training(pending(runs, results_root))
     if not todo:
         return []
     work_root = paths.runs_root(work_root)  # here, not in a worker that may start elsewhere

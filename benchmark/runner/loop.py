@@ -15,6 +15,7 @@ import os
 import random
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -129,15 +130,18 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     protocol = protocol_mod.get(spec.suite, spec.profile)
     method = load_method(spec.target)
     config = run_config(method, spec.suite, spec.profile)
-    data, examples, refs = load_data(method, protocol, spec.task)
+    # A shared training (spec.covers, `benchmark.runner.plan.share_training`) is told no task:
+    # the method is task-agnostic, and its one agent is evaluated on every covered task.
+    agent_task = None if spec.covers else spec.task
+    data, examples, refs = load_data(method, protocol, agent_task)
     env = make_env(protocol, spec.task)
-    tasks = list(protocol.tasks) if protocol.multitask else [spec.task]
+    tasks = list(spec.covers) or (list(protocol.tasks) if protocol.multitask else [spec.task])
 
     def fresh() -> tuple[np.random.Generator, Any]:
         rng = _seed_all(spec.seed)
         env.action_space.seed(spec.seed)
         return rng, method(config, AgentSpec(
-            suite=spec.suite, tasks=protocol.tasks, task=spec.task,
+            suite=spec.suite, tasks=protocol.tasks, task=agent_task,
             observation_space=env.observation_space, action_space=env.action_space,
             data=data, success_examples=examples, seed=spec.seed,
         ))
@@ -146,9 +150,10 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     step, records, elapsed = 0, [], 0.0
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
     state = _read_checkpoint(ckpt_path)
-    if state is not None and (state.get("protocol_hash"), state.get("config_hash")) != (
-            protocol.hash, config_hash(config)):
-        state = None  # made under another protocol or config: start over, never mix
+    if state is not None and (state.get("protocol_hash"), state.get("config_hash"),
+                              state.get("covers", [])) != (
+            protocol.hash, config_hash(config), list(spec.covers)):
+        state = None  # made under another protocol, config or task set: start over, never mix
     if state is not None:
         try:
             agent.load_state_dict(state["agent"])
@@ -181,6 +186,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         ))
         _save_checkpoint(ckpt_path, {
             "run": spec.key, "protocol_hash": protocol.hash, "config_hash": config_hash(config),
+            "covers": list(spec.covers),
             "step": step, "agent": agent.state_dict(),
             "np_rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
             "py_random": random.getstate(), "records": [r.model_dump() for r in records],
@@ -188,20 +194,26 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         })
     env.close()
 
-    result = RunResult(
+    common = dict(
         schema_version=1, suite=spec.suite, profile=spec.profile, method=spec.method,
-        method_target=spec.target, method_source=method.source_hash, task=spec.task,
-        seed=spec.seed,
+        method_target=spec.target, method_source=method.source_hash, seed=spec.seed,
         config=config_to_dict(config), config_hash=config_hash(config),
         protocol=protocol.to_dict(), protocol_hash=protocol.hash, datasets=refs,
         code_version=provenance.code_version(), packages=dict(provenance.package_versions()),
         hardware=dict(provenance.hardware()),
         torch_threads=torch.get_num_threads(), wall_time_s=round(time.perf_counter() - t0, 3),
         started_at=started, finished_at=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
-        checkpoints=records,
     )
-    if out_path.exists():  # a rerun keeps what it replaces (the CLI refuses without --force)
-        move_to_history(out_path, results_root, "replaced by a rerun")
-    write_result(result, out_path)
+    if not spec.covers:
+        written = [(out_path, RunResult(**common, task=spec.task, checkpoints=records))]
+    else:  # one file per covered task, each with its own task's evaluations
+        written = [(replace(spec, task=t, covers=()).result_path(results_root), RunResult(
+            **common, task=t, trained_with=list(spec.covers),
+            checkpoints=[r.model_copy(update={"evals": [e for e in r.evals if e.task == t]})
+                         for r in records])) for t in spec.covers]
+    for path, result in written:
+        if path.exists():  # a rerun keeps what it replaces (the CLI refuses without --force)
+            move_to_history(path, results_root, "replaced by a rerun")
+        write_result(result, path)
     ckpt_path.unlink(missing_ok=True)
     return out_path

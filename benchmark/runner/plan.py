@@ -1,13 +1,16 @@
 """Expand suites x methods x seeds (x tasks) at one profile into runs.
 
 For a per-task suite (multimodal) a run is method x task x seed; for a multi-task suite
-(door/drawer) a run is method x seed and its agent is evaluated on every task.
+(door/drawer) a run is method x seed and its agent is evaluated on every task. A task-agnostic
+method (`benchmark.agent.DataRequest.task_agnostic`, e.g. BC) in a per-task suite has one run per
+task in the plan, one result file each, but `share_training` lets one training per seed write
+them all.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from benchmark import protocol as protocol_mod
@@ -26,6 +29,8 @@ class RunSpec:
         task: Task of a per-task run, None for a multi-task run.
         seed: Training seed.
         target: ``module:factory`` of the method.
+        covers: Tasks whose results this run's one training writes (`share_training`); empty
+            for an ordinary run, which writes the result of `task` (or of the multi-task run).
     """
 
     profile: str
@@ -34,6 +39,7 @@ class RunSpec:
     task: str | None
     seed: int
     target: str
+    covers: tuple[str, ...] = ()
 
     @property
     def key(self) -> str:
@@ -87,6 +93,35 @@ def plan(profile: str, suites: Sequence[str], methods: Sequence[str],
                 for task in run_tasks:
                     runs.append(RunSpec(profile, suite, name, task, seed, target))
     return runs
+
+
+def share_training(runs: Sequence[RunSpec]) -> list[RunSpec]:
+    """Merge the per-task runs of a task-agnostic method into one run per seed.
+
+    Runs of one (profile, suite, method, seed) whose method is task-agnostic and whose suite is
+    per-task become their first run, with ``covers`` = their tasks in plan order; every other
+    run is kept as it is. Order: where the first of a group stood.
+    """
+    out: list[RunSpec] = []
+    lead: dict[tuple[str, str, str, int, str], int] = {}
+    agnostic: dict[str, bool] = {}
+    for r in runs:
+        if r.task is None:
+            out.append(r)
+            continue
+        if r.target not in agnostic:
+            agnostic[r.target] = load_method(r.target).data.task_agnostic
+        if not agnostic[r.target]:
+            out.append(r)
+            continue
+        group = (r.profile, r.suite, r.method, r.seed, r.target)
+        if group in lead:
+            first = out[lead[group]]
+            out[lead[group]] = replace(first, covers=(*first.covers, r.task))
+        else:
+            lead[group] = len(out)
+            out.append(replace(r, covers=(r.task,)))
+    return out
 
 
 def is_done(run: RunSpec, results_root: Path) -> bool:

@@ -21,6 +21,10 @@ Suite ``toy``: two tasks, one task-conditioned agent per seed, never in a table.
         example-based RCE (seed 0: 1.0 / 0.0 and 0.0 / 0.0; their ci config is still open).
         Five seeds: the bands are made from all five (``rewardless regression update``;
         leaderboard/regression/bands.json), the check runs the first two.
+
+Suite ``toy-tasks``: the same tasks and data as a per-task suite (one agent per task, as
+multimodal Meta-World), ``smoke`` only: the per-task paths of the runner in seconds (e.g. one
+training of a task-agnostic method serving every task). Never in a table.
 """
 
 from __future__ import annotations
@@ -48,6 +52,14 @@ SUITE = Suite(
     },
 )
 
+PER_TASK_SUITE = Suite(
+    name="toy-tasks", domain="toy", multitask=False, dataset_id="toy/reach-v1",
+    success_examples_id=None, in_tables=False,
+    profiles={"smoke": Settings(
+        images=False, train_steps=40, checkpoint_every=10, scored_checkpoints=2,
+        eval_episodes=3, seeds=(0, 1), source="toy suite, per task (plumbing only)")},
+)
+
 DOMAIN = register(Domain(
     name="toy",
     tasks=TASKS,
@@ -57,5 +69,5 @@ DOMAIN = register(Domain(
     task_indicator=TaskIndicator(offset=2, num_tasks=len(TASKS)),  # obs = (x, y, one-hot)
     roller="benchmark.envs.toy.policies:Roller",
     images=False,
-    suites=(SUITE,),
+    suites=(SUITE, PER_TASK_SUITE),
 ))
