@@ -40,8 +40,11 @@ class Finding:
         a: Method key (registry name) on the left of `relation`.
         b: Method key on the right.
         relation: One of `RELATIONS`.
-        paper_table: Section of ``paper_values.toml`` holding both methods' ``average``.
+        paper_table: Section of ``paper_values.toml`` holding both methods' `paper_column`.
         margin: For ``close``: the largest difference (percentage points) still called close.
+        paper_column: The published column averaged over tasks (``average``; the example-based
+            Table 1 calls it ``all``).
+        paper_percent: Factor from the published unit to percent (1: percent, 100: fractions).
     """
 
     claim: str
@@ -52,17 +55,32 @@ class Finding:
     relation: str
     paper_table: str
     margin: float = 10.0
+    paper_column: str = "average"
+    paper_percent: float = 1.0
 
     def __post_init__(self) -> None:
         if self.relation not in RELATIONS:
             raise ValueError(f"unknown relation {self.relation!r}; expected {sorted(RELATIONS)}")
 
 
+_EB1 = "example-based paper, Sec. 5.1, Table 1 (multimodal Meta-World)"
 _DS1 = "data-sharing paper, Sec. 5, Table 1 (Meta-World)"
 _DS3 = "data-sharing paper, Sec. 5, Table 3 (Meta-World)"
 
-#: The data-sharing paper's Meta-World findings (the door/drawer issue lists them).
+
+def _eb(claim: str, b: str) -> Finding:
+    """CEBORL against `b` on the example-based paper's Table 1 (published in fractions, "all")."""
+    return Finding(claim, _EB1, "multimodal", "ceborl", b, "greater", "eb_table1",
+                   paper_column="all", paper_percent=100.0)
+
+
+#: The papers' findings: the example-based paper's Table 1 ("CEBORL ... outperforms all the
+#: baselines", Sec. 5.1) and the data-sharing paper's Meta-World ones (the door/drawer issue).
 FINDINGS: tuple[Finding, ...] = (
+    _eb("CEBORL outperforms RCE (no conservative term)", "rce-examples"),
+    _eb("CEBORL outperforms ORIL (learned reward + CQL)", "oril"),
+    _eb("CEBORL outperforms d-CQL (goal distance + CQL)", "d-cql"),
+    _eb("CEBORL outperforms BC", "bc"),
     Finding("UDS outperforms No Sharing", _DS1, "doordrawer", "uds", "no-sharing", "greater",
             "ds_table1"),
     Finding("CUDS at least matches UDS", _DS1, "doordrawer", "cuds", "uds", "at_least",

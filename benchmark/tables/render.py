@@ -252,11 +252,11 @@ def findings_markdown(coll: Collection, paper: dict) -> str:
            "| Finding | a vs b (ours, %) | a - b [95% CI] | P(a > b) | seeds | verdict | paper |",
            "|---|---|---|---|---|---|---|"]
     for f in FINDINGS:
-        pa = paper.get(f.paper_table, {}).get(f.a, {}).get("average")
-        pb = paper.get(f.paper_table, {}).get(f.b, {}).get("average")
+        pa = paper.get(f.paper_table, {}).get(f.a, {}).get(f.paper_column)
+        pb = paper.get(f.paper_table, {}).get(f.b, {}).get(f.paper_column)
         published = "-"
         if pa is not None and pb is not None:
-            va, vb = (v[0] if isinstance(v, list) else v for v in (pa, pb))
+            va, vb = (f.paper_percent * (v[0] if isinstance(v, list) else v) for v in (pa, pb))
             published = f"{va:.1f} vs {vb:.1f} ({va - vb:+.1f})"
         xa, xb = coll.suite_scores(f.suite, f.a), coll.suite_scores(f.suite, f.b)
         label = f"{f.claim} ({f.source})"

@@ -42,7 +42,8 @@ def test_every_finding_names_registered_methods_with_published_averages():
     paper = paper_values()
     for f in FINDINGS:
         assert f.a in methods() and f.b in methods()
-        assert "average" in paper[f.paper_table][f.a] and "average" in paper[f.paper_table][f.b]
+        col = f.paper_column
+        assert col in paper[f.paper_table][f.a] and col in paper[f.paper_table][f.b]
 
 
 def test_unknown_relation_refused():
