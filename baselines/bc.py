@@ -7,8 +7,9 @@ In door/drawer the observation carries the one-hot task id, so the same network 
 
 The paper gives no BC details beyond the shared settings of App. B.2. Decisions (deviations):
 a deterministic tanh-squashed MLP trained with mean squared error; 2 x 256 hidden units (ReLU);
-observations go through the ``encoder`` (``identity``: state only; image encoders arrive with the
-example-based methods, and an image run asks for one).
+observations go through the ``encoder`` (``identity``: state only; ``conv`` on images, the paper
+profile, baselines/configs/multimodal-paper.toml: DrQ's encoder trained by the BC loss, its
+training batches randomly shifted from the agent's own generator, never at ``act``).
 
 Paper defaults: lr 3e-4 and batch 256 (App. B.2, shared by all methods).
 """
@@ -22,7 +23,7 @@ import numpy as np
 import torch
 
 from baselines import CONFIGS
-from baselines.components.encoders import make_encoder
+from baselines.components.encoders import as_tensors, make_encoder, one_observation
 from baselines.components.networks import ActionScaler, mlp
 from benchmark.agent import AgentSpec, method, sample_transitions
 
@@ -38,33 +39,37 @@ class Config:
     hidden: tuple[int, ...] = (256, 256)
     """Hidden layer widths (not stated in the paper; our decision)."""
     encoder: str = "identity"
-    """Observation encoder, by name (`baselines.components.encoders`; not from a paper)."""
+    """Observation encoder, by name (`baselines.components.encoders`; not from a paper):
+    ``identity`` for state, ``conv`` for images."""
 
 
 class BCAgent:
     """A deterministic policy pi(s) = tanh(MLP(s)) rescaled to the action box."""
 
     def __init__(self, config: Config, spec: AgentSpec) -> None:
-        self.config, self.data = config, spec.data
+        self.config, self.data, self.images = config, spec.data, spec.images
+        self.observation_space = spec.observation_space
         self.encoder = make_encoder(config.encoder, spec.observation_space)
-        self.obs_shape = spec.observation_space.shape
         self.policy = mlp([self.encoder.out_dim, *config.hidden, spec.action_space.shape[0]])
         params = [*self.encoder.parameters(), *self.policy.parameters()]
         self.optimizer = torch.optim.Adam(params, lr=config.lr)
         self.actions = ActionScaler(spec.action_space)
+        # The random shifts of an image encoder's training batches (state: none, nothing drawn).
+        self.generator = (torch.Generator().manual_seed(spec.seed + 1)
+                          if self.encoder.augmented else None)
 
-    def _pi(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.actions.to_env(torch.tanh(self.policy(self.encoder(obs))))
+    def _pi(self, obs: Any, generator: torch.Generator | None = None) -> torch.Tensor:
+        return self.actions.to_env(torch.tanh(self.policy(self.encoder(obs, generator))))
 
-    def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """A uniform batch of transitions."""
-        return sample_transitions(self.data, rng, self.config.batch_size)
+    def sample(self, rng: np.random.Generator) -> dict[str, Any]:
+        """A uniform batch of transitions (with their frames on an image run)."""
+        return sample_transitions(self.data, rng, self.config.batch_size, images=self.images)
 
-    def loss(self, batch: dict[str, np.ndarray]) -> tuple[torch.Tensor, dict[str, float]]:
-        """Mean squared error between pi(s) and the dataset action."""
-        obs = torch.as_tensor(batch["observations"])
+    def loss(self, batch: dict[str, Any]) -> tuple[torch.Tensor, dict[str, float]]:
+        """Mean squared error between pi(s) and the dataset action (s augmented on images)."""
+        obs = as_tensors(batch["observations"])
         act = torch.as_tensor(batch["actions"])
-        loss = ((self._pi(obs) - act) ** 2).sum(-1).mean()
+        loss = ((self._pi(obs, self.generator) - act) ** 2).sum(-1).mean()
         return loss, {"actor/bc_mse": loss.item()}
 
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
@@ -76,21 +81,26 @@ class BCAgent:
         return info
 
     def act(self, observation: Any, task: str) -> np.ndarray:
-        """The deterministic action pi(s)."""
-        obs = torch.as_tensor(np.asarray(observation, dtype=np.float32))
+        """The deterministic action pi(s) (never augmented)."""
+        obs, _ = one_observation(observation, self.observation_space)
         with torch.no_grad():
-            return self._pi(obs.reshape(1, *self.obs_shape))[0].numpy()
+            return self._pi(obs)[0].numpy()
 
     def state_dict(self) -> dict[str, Any]:
-        """Encoder and policy weights and optimizer state."""
-        return {"encoder": self.encoder.state_dict(), "policy": self.policy.state_dict(),
-                "optimizer": self.optimizer.state_dict()}
+        """Encoder and policy weights, optimizer state (and the augmentation generator's)."""
+        state = {"encoder": self.encoder.state_dict(), "policy": self.policy.state_dict(),
+                 "optimizer": self.optimizer.state_dict()}
+        if self.generator is not None:
+            state["generator"] = self.generator.get_state()
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore encoder and policy weights and optimizer state."""
+        """Restore encoder and policy weights, optimizer state (and the generator's)."""
         self.encoder.load_state_dict(state["encoder"])
         self.policy.load_state_dict(state["policy"])
         self.optimizer.load_state_dict(state["optimizer"])
+        if self.generator is not None:
+            self.generator.set_state(state["generator"])
 
 
 @method(name="bc", config=Config, view="unlabeled", configs=CONFIGS, task_agnostic=True)

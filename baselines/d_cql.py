@@ -8,9 +8,10 @@ batch of goal images is used as the reward" - a naive reward with CQL's conserva
 
 r(s, a, s') = -(1/G) sum_j ||x(s') - g_j||_2, g_j drawn afresh for every batch from the task's
 success examples (the goal examples). Decisions / deviations: Euclidean distance on the next
-observation; at a state profile (cpu, smoke) that is the distance on the 39-d STATE, not on
-pixels (images in [0, 1] where the profile has them); G = 256 (App. B.2's batch size: "a batch");
-replay rows uniform over the whole unlabeled dataset.
+observation; on an image run (the paper profile) x is the 64x64x3 frame in [0, 1], the same
+frames the encoder reads (the success examples' images); at a state profile (cpu, smoke) it is
+the 39-d STATE, not pixels; G = 256 (App. B.2's batch size: "a batch"); replay rows uniform over
+the whole unlabeled dataset.
 """
 
 from __future__ import annotations
@@ -41,5 +42,5 @@ class Config:
 @method(name="d-cql", config=Config, view="unlabeled", success_examples=True, configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> MultiTaskCQL:
     """Build a d-CQL agent."""
-    source = GoalDistance(example_observations(spec), config.goal_batch_size)
+    source = GoalDistance(example_observations(spec), config.goal_batch_size, pixels=spec.images)
     return MultiTaskCQL(spec, source, Pooled(), config.cql, config.batch_size)

@@ -13,7 +13,10 @@ more direct comparison").
 Decisions / deviations: plain BCE, not ORIL's positive-unlabeled variant (the paper names no
 loss; FACTS.md sec. 3); the classifier reads s' (the reward of a step is success after it) and
 is a 2x256 MLP; its 1000 steps run when the agent is built, not counted as training steps; reward
-= the probability D (not log D); replay rows uniform over the whole unlabeled dataset.
+= the probability D (not log D); replay rows uniform over the whole unlabeled dataset. On images
+(the paper profile, baselines/configs/multimodal-paper.toml) the classifier reads the frames of s'
+through its own ``classifier.encoder`` (``conv``, DrQ's, trained with it and randomly shifted, as
+the CQL learner's ``cql.encoder``): it discriminates example images from dataset images.
 """
 
 from __future__ import annotations
@@ -44,5 +47,6 @@ class Config:
 def make(config: Config, spec: AgentSpec) -> MultiTaskCQL:
     """Build an ORIL agent (trains its reward classifier here)."""
     source = LearnedClassifier("examples", relabel_own=True, config=config.classifier,
-                               examples=example_observations(spec))
+                               examples=example_observations(spec),
+                               observation_space=spec.observation_space)
     return MultiTaskCQL(spec, source, Pooled(), config.cql, config.batch_size)

@@ -95,6 +95,10 @@ class AgentSpec:
         data: The `Transitions` loaded with the method's view.
         success_examples: Task -> `SuccessExamples`, when the method asked for them, else None.
         seed: The run's training seed (the runner has already seeded numpy, torch and random).
+
+    An image run (the observation space is ``Dict(image, state)``, `images`) loads `data` and
+    the success examples with their frames; batches come from `sample_transitions` /
+    `gather_transitions` with ``images=True`` so they hold what ``act`` is given.
     """
 
     suite: str
@@ -105,6 +109,15 @@ class AgentSpec:
     data: Any
     success_examples: Mapping[str, Any] | None
     seed: int
+
+    @property
+    def images(self) -> bool:
+        """Whether the run observes images (`observes_images`).
+
+        Batches, success examples and ``act`` then carry ``{IMAGE_KEY: frames, STATE_KEY:
+        states}`` observations.
+        """
+        return observes_images(self.observation_space)
 
 
 @runtime_checkable
@@ -327,12 +340,97 @@ def hash_config_dict(config: dict[str, Any]) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+# ------------------------------------------------------------------ observation batches
+#
+# An env that observes images (multimodal Meta-World at the paper profile) gives
+# ``Dict(image=Box(0, 255, (H, W, 3), uint8), state=Box((d,), float32))``; a batch of such
+# observations is the same dict with a batch axis first, images kept uint8 (a learner casts the
+# batch it trains on, never the dataset). A state env gives a Box, and a batch is an (B, d) array.
+
+#: Key of the camera frame in an image observation.
+IMAGE_KEY = "image"
+#: Key of the state vector in an image observation.
+STATE_KEY = "state"
+
+#: One observation batch: (B, d) float32 states, or ``{IMAGE_KEY: (B, H, W, 3) uint8, STATE_KEY:
+#: (B, d) float32}``.
+Observations = np.ndarray | dict[str, np.ndarray]
+
+
+def observes_images(observation_space: Any) -> bool:
+    """Whether `observation_space` is an image observation ``Dict(image, state)``."""
+    inner = getattr(observation_space, "spaces", None)
+    return isinstance(inner, Mapping) and IMAGE_KEY in inner
+
+
+def gather_transitions(data: Any, rows: np.ndarray, images: bool = False) -> dict[str, Any]:
+    """The training batch of `rows` of a `Transitions`, observations as the env observes them.
+
+    Args:
+        data: A `benchmark.data.Transitions`.
+        rows: Row indices (repeats allowed).
+        images: The run observes images: ``observations`` and ``next_observations`` are then
+            ``{IMAGE_KEY: frames (B, H, W, 3) uint8, STATE_KEY: (B, d)}`` (the frames through
+            ``image_index`` / ``next_image_index``, `Transitions.gather` with ``images=True``).
+
+    Returns:
+        ``data.gather(rows)`` (``observations, actions, next_observations, terminated,
+        task_ids`` and, when the view carries them, ``rewards`` and ``reward_mask``), with the
+        observations in the image form when `images`.
+    """
+    if not images:
+        return data.gather(rows)
+    batch = data.gather(rows, images=True)
+    batch["observations"] = {IMAGE_KEY: batch.pop("images"), STATE_KEY: batch["observations"]}
+    batch["next_observations"] = {IMAGE_KEY: batch.pop("next_images"),
+                                  STATE_KEY: batch["next_observations"]}
+    return batch
+
+
 def sample_transitions(
-    data: Any, rng: np.random.Generator, batch_size: int
-) -> dict[str, np.ndarray]:
+    data: Any, rng: np.random.Generator, batch_size: int, images: bool = False
+) -> dict[str, Any]:
     """A uniform batch of rows of a `Transitions` (the default `Agent.sample`).
 
-    ``data.gather`` of `batch_size` uniform rows: ``observations, actions, next_observations,
-    terminated, task_ids`` and, when the view carries them, ``rewards`` and ``reward_mask``.
+    `gather_transitions` of `batch_size` uniform rows: ``observations, actions,
+    next_observations, terminated, task_ids`` and, when the view carries them, ``rewards`` and
+    ``reward_mask``; with `images` (an image run, `AgentSpec.images`) the observations carry
+    their frames.
     """
-    return data.gather(rng.integers(0, len(data), size=batch_size))
+    return gather_transitions(data, rng.integers(0, len(data), size=batch_size), images=images)
+
+
+def success_observations(examples: Any, images: bool = False) -> Observations:
+    """A `benchmark.data.SuccessExamples` set as an observation batch (float32 states, or frames).
+
+    Raises:
+        ValueError: `images` asked of examples loaded without images.
+    """
+    states = np.asarray(examples.observations, np.float32)
+    if not images:
+        return states
+    if examples.images is None:
+        raise ValueError(f"{examples.dataset_id}: success examples loaded without images; the "
+                         "run observes images")
+    return {IMAGE_KEY: examples.images, STATE_KEY: states}
+
+
+def index_observations(observations: Observations, index: Any) -> Observations:
+    """``observations[index]`` of an observation batch (each entry of an image batch)."""
+    if isinstance(observations, Mapping):
+        return {k: v[index] for k, v in observations.items()}
+    return observations[index]
+
+
+def concat_observations(parts: list[Observations]) -> Observations:
+    """Observation batches joined along the batch axis (each entry of image batches)."""
+    if parts and isinstance(parts[0], Mapping):
+        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return np.concatenate(parts)
+
+
+def num_observations(observations: Observations) -> int:
+    """The batch size of an observation batch."""
+    if isinstance(observations, Mapping):
+        return len(next(iter(observations.values())))
+    return len(observations)

@@ -26,7 +26,16 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from baselines.components.encoders import Encoder, as_tensors, make_encoder
 from baselines.components.networks import MLP, mlp
+from benchmark.agent import (
+    IMAGE_KEY,
+    Observations,
+    concat_observations,
+    gather_transitions,
+    index_observations,
+    observes_images,
+)
 
 Relabel = Callable[[np.ndarray, "int | np.ndarray"], np.ndarray]
 """``relabel(obs (..., d), task_id) -> obs`` with the task indicator set to `task_id` (dataset
@@ -127,6 +136,10 @@ class ClassifierConfig:
     """Examples per step, split evenly over tasks (ORIL reward classifier: 256)."""
     hidden_dims: tuple[int, ...] = (256, 256)
     """Hidden widths of the classifier MLP (not in the papers; our decision)."""
+    encoder: str = "identity"
+    """Observation encoder the classifier reads s' through (`baselines.components.encoders`):
+    ``identity`` for state, ``conv`` for images (ORIL's example-based classifier discriminates
+    observations, on the paper profile images; not from a paper: the slot)."""
 
 
 class LearnedClassifier:
@@ -149,13 +162,21 @@ class LearnedClassifier:
             shared data only). ``"examples"`` has no labels: it needs True.
         config: Classifier settings.
         examples: For ``"examples"``: dataset task id -> (n, d) success observations of that
-            task (conditioned on it); the classifier is trained for these tasks only.
+            task (conditioned on it; ``{image, state}`` batches on an image run); the classifier
+            is trained for these tasks only.
+        observation_space: The env's observation space, read through ``config.encoder``; None:
+            a state Box of the data's size. With an image space the classifier reads the rows'
+            frames (`benchmark.agent.gather_transitions`), randomly shifted while it trains
+            (DrQ's augmentation, from its own generator) and never when it labels.
+
+    The network is ``mlp(encoder(s'))``; with ``identity`` that is the MLP on the state alone.
     """
 
     view = "labeled"
 
     def __init__(self, kind: str, relabel_own: bool, config: ClassifierConfig = ClassifierConfig(),
-                 examples: Mapping[int, np.ndarray] | None = None):
+                 examples: Mapping[int, Observations] | None = None,
+                 observation_space: Any = None):
         if kind not in ("supervised", "success", "examples"):
             raise ValueError(f"kind must be 'supervised', 'success' or 'examples', got {kind!r}")
         if (kind == "examples") != (examples is not None):
@@ -164,9 +185,11 @@ class LearnedClassifier:
             raise ValueError("kind 'examples' labels every row (relabel_own=True)")
         self.kind, self.relabel_own, self.config = kind, relabel_own, config
         self.examples = examples
+        self.observation_space = observation_space
         if kind == "examples":
             self.view = "unlabeled"  # its positives are the success examples, not labels
         self.net: MLP | None = None
+        self.encoder: Encoder | None = None
 
     def setup(self, data: Any, relabel: Relabel | None, seed: int) -> None:
         """Train the classifier on `data` (``config.steps`` Adam steps)."""
@@ -174,9 +197,23 @@ class LearnedClassifier:
         self.labels = labels
         c = self.config
         g = torch.Generator().manual_seed(seed + 17)
-        self.net = mlp([data.next_observations.shape[1], *c.hidden_dims, 1], g)
-        opt = torch.optim.Adam(self.net.parameters(), lr=c.lr)
+        space = self.observation_space
+        if space is None:
+            from baselines.learners.cql import state_space
+
+            space = state_space(data.next_observations.shape[1])
+        # The encoder draws its init first (``identity`` has no parameters: nothing is drawn).
+        self.encoder = make_encoder(c.encoder, space, g)
+        images = observes_images(space)
+        self.net = mlp([self.encoder.out_dim, *c.hidden_dims, 1], g)
+        opt = torch.optim.Adam([*self.encoder.parameters(), *self.net.parameters()], lr=c.lr)
+        shift = g if self.encoder.augmented else None  # after init, g draws the random shifts
         rng = np.random.default_rng([seed, 17])
+
+        def next_obs(rows: np.ndarray) -> Observations:
+            if images:
+                return gather_transitions(data, rows, images=True)["next_observations"]
+            return data.next_observations[rows]
         tasks = sorted(self.examples) if self.examples is not None else range(len(data.tasks))
         k = len(tasks)
         per_task = max(1, c.batch_size // k)
@@ -184,9 +221,9 @@ class LearnedClassifier:
         y_halves = np.tile(np.r_[np.ones(half), np.zeros(per_task - half)], k)
         own = [np.flatnonzero(data.task_ids == t) for t in tasks]
         if self.kind == "supervised":
-            def draw() -> tuple[np.ndarray, np.ndarray]:
+            def draw() -> tuple[Observations, np.ndarray]:
                 rows = np.concatenate([o[rng.integers(0, len(o), per_task)] for o in own])
-                return data.next_observations[rows], labels[rows]
+                return next_obs(rows), labels[rows]
         elif self.kind == "success":
             hit = labels >= 1.0
             pools = []
@@ -196,27 +233,29 @@ class LearnedClassifier:
                     raise ValueError(f"task {data.tasks[t]!r} has no reward-1 rows for VICE")
                 pools.append((pos, np.flatnonzero(~((data.task_ids == t) & hit))))
 
-            def draw() -> tuple[np.ndarray, np.ndarray]:
+            def draw() -> tuple[Observations, np.ndarray]:
                 rows = np.concatenate([np.concatenate([p[rng.integers(0, len(p), half)],
                                                        n[rng.integers(0, len(n), per_task - half)]])
                                        for p, n in pools])
-                return data.next_observations[rows], y_halves
+                return next_obs(rows), y_halves
         else:
             examples, n_rows = self.examples, len(data)
 
-            def draw() -> tuple[np.ndarray, np.ndarray]:
+            def draw() -> tuple[Observations, np.ndarray]:
                 x = []
                 for t in tasks:
-                    x.append(examples[t][rng.integers(0, len(examples[t]), half)])
-                    x.append(data.next_observations[rng.integers(0, n_rows, per_task - half)])
-                return np.concatenate(x), y_halves
+                    pos = examples[t]
+                    n_pos = len(pos[IMAGE_KEY]) if isinstance(pos, Mapping) else len(pos)
+                    x.append(index_observations(pos, rng.integers(0, n_pos, half)))
+                    x.append(next_obs(rng.integers(0, n_rows, per_task - half)))
+                return concat_observations(x), y_halves
         target = np.repeat(np.asarray(tasks), per_task)
         self.losses: list[float] = []
         for _ in range(c.steps):
             x, y = draw()
             if relabel is not None:
                 x = relabel(x, target)
-            logits = self.net(torch.from_numpy(x)).squeeze(-1)
+            logits = self.net(self.encoder(as_tensors(x), shift)).squeeze(-1)
             loss = F.binary_cross_entropy_with_logits(
                 logits, torch.as_tensor(y, dtype=torch.float32))
             opt.zero_grad(set_to_none=True)
@@ -224,12 +263,14 @@ class LearnedClassifier:
             opt.step()
             self.losses.append(loss.item())
         self.net.requires_grad_(False)
+        self.encoder.requires_grad_(False)
 
     @torch.no_grad()
-    def probability(self, next_observations: np.ndarray) -> np.ndarray:
-        """D(s', i) for observations already conditioned on task i."""
-        assert self.net is not None, "setup() first"
-        return torch.sigmoid(self.net(torch.from_numpy(next_observations))).squeeze(-1).numpy()
+    def probability(self, next_observations: Observations) -> np.ndarray:
+        """D(s', i) for observations already conditioned on task i (never augmented)."""
+        assert self.net is not None and self.encoder is not None, "setup() first"
+        features = self.encoder(as_tensors(next_observations))
+        return torch.sigmoid(self.net(features)).squeeze(-1).numpy()
 
     def rewards(self, batch: dict[str, np.ndarray]) -> np.ndarray:
         """Classifier probability on shared rows (and on own rows when ``relabel_own``)."""
@@ -239,14 +280,19 @@ class LearnedClassifier:
         return np.where(batch["own"], self.labels[batch["rows"]], p)
 
     def state_dict(self) -> dict[str, Any]:
-        """The classifier's weights."""
-        assert self.net is not None
-        return {"net": self.net.state_dict()}
+        """The classifier's weights (and its encoder's, when it has any)."""
+        assert self.net is not None and self.encoder is not None
+        state = {"net": self.net.state_dict()}
+        if list(self.encoder.parameters()):
+            state["encoder"] = self.encoder.state_dict()
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore the classifier's weights."""
-        assert self.net is not None
+        assert self.net is not None and self.encoder is not None
         self.net.load_state_dict(state["net"])
+        if "encoder" in state:
+            self.encoder.load_state_dict(state["encoder"])
 
 
 class GoalDistance:
@@ -256,24 +302,28 @@ class GoalDistance:
     each image and a batch of goal images is used as the reward". Each call draws a fresh batch
     of ``goal_batch_size`` goals (uniform, with replacement) per target task from the source's own
     generator (seeded by the run's seed, saved in `state_dict`), and rows of one target task
-    share that batch. ``key`` names the batch field compared: ``next_observations`` at a state
-    profile (the distance on the state vector), ``next_images`` with image goals.
+    share that batch. With ``pixels`` the distance is between the frames of the batch's next
+    observations and of the goal examples (``{image, state}`` observations, the image entry, as
+    float in [0, 1]: the paper's "pixel distance"); without, between the state vectors (a state
+    profile). Frames stay uint8 until a batch is compared (only the picked goals are cast).
 
     Args:
-        goals: Dataset task id -> (n, ...) goal examples of that task (conditioned on it).
+        goals: Dataset task id -> goal examples of that task (conditioned on it): (n, d)
+            states, or ``{image, state}`` batches with ``pixels``.
         goal_batch_size: G, goals per target task and call.
-        key: The batch field (B, ...) the goals are compared with; images as float in [0, 1]
-            when the field is uint8.
+        pixels: Compare the image entries of image observations (an image run).
     """
 
     view = "unlabeled"
 
-    def __init__(self, goals: Mapping[int, np.ndarray], goal_batch_size: int = 256,
-                 key: str = "next_observations"):
+    def __init__(self, goals: Mapping[int, Observations], goal_batch_size: int = 256,
+                 pixels: bool = False):
         if goal_batch_size < 1:
             raise ValueError("goal_batch_size must be >= 1")
-        self.goals = {t: _as_float(g) for t, g in goals.items()}
-        self.goal_batch_size, self.key = goal_batch_size, key
+        self.pixels = pixels
+        self.goals = {t: np.asarray(g[IMAGE_KEY]) if pixels else _as_float(g)
+                      for t, g in goals.items()}
+        self.goal_batch_size = goal_batch_size
         self.rng = np.random.default_rng(0)
 
     def setup(self, data: Any, relabel: Relabel | None, seed: int) -> None:
@@ -281,14 +331,15 @@ class GoalDistance:
         self.rng = np.random.default_rng([seed, 23])
 
     def rewards(self, batch: dict[str, np.ndarray]) -> np.ndarray:
-        """(B,) minus the mean L2 distance of each row's `key` to a batch of its task's goals."""
-        x = _as_float(batch[self.key])
+        """(B,) minus the mean L2 distance of each row's s' to a batch of its task's goals."""
+        nxt = batch["next_observations"]
+        x = _as_float(nxt[IMAGE_KEY] if self.pixels else nxt)
         target = np.asarray(batch["target"])
         out = np.empty(len(x), np.float32)
         for t in np.unique(target):
             rows = target == t
             g = self.goals[int(t)]
-            picked = g[self.rng.integers(0, len(g), self.goal_batch_size)]
+            picked = _as_float(g[self.rng.integers(0, len(g), self.goal_batch_size)])
             d = torch.cdist(torch.from_numpy(x[rows].reshape(int(rows.sum()), -1)),
                             torch.from_numpy(picked.reshape(len(picked), -1)))
             out[rows] = -d.mean(1).numpy()

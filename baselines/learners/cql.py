@@ -16,7 +16,8 @@ are averaged over the batch (sum w l / N), so a weight of 0 removes a sample and
 plain CQL. Tasks are told apart by the observation (one-hot in obs): only obs/act dims matter here.
 
 The construction CQL shares with RCE (`baselines.learners.rce`) is `ActorCritic`: the encoder slot
-(``encoder``, `baselines.components.encoders`; ``identity`` for state), critic ensemble and target,
+(``encoder``, `baselines.components.encoders`; ``identity`` for state, ``conv`` for images, trained
+with the critics as in DrQ), critic ensemble and target,
 tanh-Gaussian actor, one fused Adam, the learner's generators, the step, torch.compile, ``act``,
 ``q_values`` and the state dicts; `CQL` adds the entropy coefficient, alpha' and its losses.
 
@@ -44,7 +45,7 @@ from __future__ import annotations
 import abc
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -54,7 +55,7 @@ import torch.nn.functional as F
 from gymnasium import spaces
 from torch import Tensor, nn
 
-from baselines.components.encoders import make_encoder
+from baselines.components.encoders import as_tensors, make_encoder, one_observation
 from baselines.components.networks import MLP
 
 
@@ -68,7 +69,8 @@ class Config:
 
     encoder: str = "identity"
     """Observation encoder, by name (`baselines.components.encoders`): ``identity`` reads state
-    observations; image observations need an image encoder (not from a paper: the slot)."""
+    observations; image observations need an image encoder, ``conv`` (DrQ's; the multimodal paper
+    profile sets it, baselines/configs/multimodal-paper.toml)."""
     hidden_dims: tuple[int, ...] = (256, 256, 256)
     """Hidden sizes of actor and critics: 3x256 (CQL repo d4rl examples, M=256, three layers)."""
     discount: float = 0.99
@@ -247,6 +249,13 @@ class ActorCritic(abc.ABC):
     summed loss, Adam, Polyak target update), optional torch.compile of ``losses``, ``act``,
     ``q_values`` and the state dicts. A learner subclasses it with its ``losses`` and ``update``.
 
+    Image observations (an image encoder, e.g. ``conv``) follow DrQ / DrQ-v2 (Kostrikov et al.
+    2020; Yarats et al. 2021): one encoder shared by actor and critics, in the critic's optimizer
+    group (critic learning rate), trained by the critic loss alone; the actor reads its features
+    detached; s' is encoded by the online encoder without gradient for the targets (no target
+    encoder, as DrQ-v2); training batches are randomly shifted (`encode` with ``augment``) from
+    the learner's generator ``seed + 1``, ``act`` and ``q_values`` never are.
+
     Args:
         observation_space: The env's observation space (an int d stands for a flat state Box).
         act_dim: Action size; actions live in [-1, 1]^act_dim.
@@ -270,9 +279,10 @@ class ActorCritic(abc.ABC):
         self.config = settings if config is None else config
         self.observation_space, self.act_dim = observation_space, act_dim
         self.device = torch.device(device)
-        self.encoder = make_encoder(c.encoder, observation_space).to(self.device)
-        self.obs_dim = obs_dim = self.encoder.out_dim
         g = torch.Generator().manual_seed(seed)
+        # The encoder draws its init first (``identity`` has no parameters: nothing is drawn).
+        self.encoder = make_encoder(c.encoder, observation_space, g).to(self.device)
+        self.obs_dim = obs_dim = self.encoder.out_dim
         dtype = resolve_matmul_dtype(c.critic_matmul_dtype, self.device)
         self.critic = CriticEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics, g,
                                      dtype).to(self.device)
@@ -307,9 +317,14 @@ class ActorCritic(abc.ABC):
     def losses(self, *args: Any) -> tuple[Tensor, dict[str, Tensor]]:
         """The learner's summed loss and its info, from the pre-step parameters."""
 
-    def encode(self, obs: Tensor) -> Tensor:
-        """Features of observations (B, *shape) -> (B, obs_dim)."""
-        return self.encoder(torch.as_tensor(obs, device=self.device))
+    def encode(self, obs: Any, augment: bool = False) -> Tensor:
+        """Features (B, obs_dim) of an observation batch (B, *shape) or ``{image, state}`` dict.
+
+        ``augment``: a training batch, augmented by an image encoder (DrQ's random shift) from
+        the learner's own generator; ``identity`` draws nothing, so state runs are unaffected.
+        """
+        return self.encoder(as_tensors(obs, device=self.device),
+                            self._generator if augment else None)
 
     def _losses(self, *args: Any) -> tuple[Tensor, dict[str, Tensor]]:
         if self._compiled is not None:
@@ -340,12 +355,13 @@ class ActorCritic(abc.ABC):
     # -------------------------------------------------------------------------------- inference
 
     @torch.no_grad()
-    def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
-        """Action(s) in [-1, 1] for one observation or a batch: tanh(mean), or a sample."""
-        x = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device)
-        shape = self.observation_space.shape
-        single = x.shape == shape
-        mean, log_std = self.actor(self.encoder(x.reshape(-1, *shape)))
+    def act(self, obs: Any, deterministic: bool = True) -> np.ndarray:
+        """Action(s) in [-1, 1] for one observation or a batch: tanh(mean), or a sample.
+
+        Never augmented: the encoder sees the observation as the env gave it.
+        """
+        x, single = one_observation(obs, self.observation_space)
+        mean, log_std = self.actor(self.encoder(as_tensors(x, device=self.device)))
         if deterministic:
             action = torch.tanh(mean)
         else:
@@ -355,13 +371,22 @@ class ActorCritic(abc.ABC):
         return action[0] if single else action
 
     @torch.no_grad()
-    def q_values(self, obs: Tensor, actions: Tensor, chunk: int = 65536) -> Tensor:
-        """Min_e Q_e(s, a) for obs (n, ...), actions (n, da) -> (n,), chunked, without gradients."""
-        obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+    def q_values(self, obs: Any, actions: Tensor, chunk: int = 65536) -> Tensor:
+        """Min_e Q_e(s, a) for obs (n, ...), actions (n, da) -> (n,), chunked, without gradients.
+
+        ``obs``: states (n, ...) or an image observation batch (dict); not augmented.
+        """
         actions = torch.as_tensor(actions, dtype=torch.float32, device=self.device)
+        if isinstance(obs, Mapping):
+            obs = as_tensors(obs, device=self.device)
+            parts = [{k: v[i:i + chunk] for k, v in obs.items()}
+                     for i in range(0, len(actions), chunk)]
+        else:
+            obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
+            parts = obs.split(chunk)
         out = [self.critic(self.encoder(o), a.unsqueeze(1)).amin(0).squeeze(-1)
-               for o, a in zip(obs.split(chunk), actions.split(chunk), strict=True)]
-        return torch.cat(out) if out else obs.new_zeros(0)
+               for o, a in zip(parts, actions.split(chunk), strict=True)]
+        return torch.cat(out) if out else actions.new_zeros(0)
 
     # -------------------------------------------------------------------------------- state
 
@@ -506,10 +531,13 @@ class CQL(ActorCritic):
     def actor_loss(self, obs: Tensor, actions: Tensor, weights: Tensor,
                    pi_obs: tuple[Tensor, Tensor], noise: dict[str, Tensor], bc: Tensor
                    ) -> tuple[Tensor, dict[str, Tensor]]:
-        """SAC policy loss against min_e Q_e (critics as constants); BC loss while ``bc`` is 1."""
+        """SAC policy loss against min_e Q_e (critics as constants); BC loss while ``bc`` is 1.
+
+        ``obs`` are features the actor reads detached (the encoder learns from the critic).
+        """
         mean, log_std = pi_obs
         a_new, logp = tanh_gaussian_sample(mean, log_std, noise["obs_eps"][:, 0])
-        q_new = self.critic(obs, a_new.unsqueeze(1), detach=True).amin(0).squeeze(-1)  # (B,)
+        q_new = self.critic(obs.detach(), a_new.unsqueeze(1), detach=True).amin(0).squeeze(-1)
         ent_coef = self.log_alpha.detach().exp()
         sac = weights * (ent_coef * logp - q_new)
         bc_term = weights * (ent_coef * logp - tanh_gaussian_log_prob(mean, log_std, actions))
@@ -528,8 +556,13 @@ class CQL(ActorCritic):
     def losses(self, obs: Tensor, actions: Tensor, rewards: Tensor, next_obs: Tensor,
                terminated: Tensor, weights: Tensor, noise: dict[str, Tensor], bc: Tensor
                ) -> tuple[Tensor, dict[str, Tensor]]:
-        """Actor + critic (+ alpha, alpha') loss of one update, from the pre-step parameters."""
-        pi_obs = self.actor(obs)
+        """Actor + critic (+ alpha, alpha') loss of one update, from the pre-step parameters.
+
+        ``obs``/``next_obs`` are encoder features. The encoder learns from the critic loss only:
+        the actor reads them detached (DrQ-v2, Yarats et al. 2021: "we stop the actor gradient
+        from propagating to the encoder"); for ``identity`` features detaching changes nothing.
+        """
+        pi_obs = self.actor(obs.detach())
         with torch.no_grad():  # s' only feeds sampled actions, which are constants for every loss
             pi_next = self.actor(next_obs)
         critic_loss, critic_info = self.critic_loss(obs, actions, rewards, next_obs, terminated,
@@ -545,7 +578,9 @@ class CQL(ActorCritic):
         Args:
             batch: ``observations`` (B, ...), ``actions`` (B, da), ``rewards`` (B,),
                 ``next_observations`` (B, ...), ``terminated`` (B,) float, optional ``weights``
-                (B,); observations go through the encoder.
+                (B,); observations (states, or ``{image, state}`` dicts of tensors) go through
+                the encoder, augmented (an image encoder's random shift; s and s' each their
+                own, as DrQ).
             weights: per-sample weights in [0, 1] (or pass them as ``batch["weights"]``).
 
         Returns:
@@ -555,14 +590,16 @@ class CQL(ActorCritic):
             weights = batch.get("weights")
         elif "weights" in batch:
             raise ValueError("weights given twice: as an argument and as batch['weights']")
-        obs = self.encode(batch["observations"])
+        obs = self.encode(batch["observations"], augment=True)
         b = obs.shape[0]
         weights = obs.new_ones(b) if weights is None else weights.reshape(b).to(obs.dtype)
         noise = self.sample_noise(b)
         bc = obs.new_tensor(float(self.steps < self.config.bc_steps))
+        with torch.no_grad():  # s' feeds only targets and sampled actions: no encoder gradient
+            next_obs = self.encode(batch["next_observations"], augment=True)
         return self.step(obs, batch["actions"], batch["rewards"].reshape(b).to(obs.dtype),
-                         self.encode(batch["next_observations"]),
-                         batch["terminated"].reshape(b).to(obs.dtype), weights, noise, bc)
+                         next_obs, batch["terminated"].reshape(b).to(obs.dtype), weights, noise,
+                         bc)
 
     # -------------------------------------------------------------------------------- state
 

@@ -22,24 +22,27 @@ task of origin unused (it only marks ``own`` rows for diagnostics).
 
 Sampling is vectorised (no per-task Python loop): rows are addressed through the permutation that
 groups the data by task, so own and shared indices for all tasks come from one uniform draw each;
-the rows' fields come from the dataset's own `Transitions.gather`.
+the rows' fields come from the library's `benchmark.agent.gather_transitions` (on an image run,
+`AgentSpec.images`, the observations are ``{image, state}`` dicts of the rows' frames and states,
+uint8 frames as stored).
 """
 
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import torch
 
+from baselines.components.encoders import as_tensors
 from baselines.components.networks import ActionScaler
 from baselines.components.rewards import Relabel, RewardSource
 from baselines.components.sharing import SharingRule
 from baselines.learners.cql import CQL
 from baselines.learners.cql import Config as CQLConfig
-from benchmark.agent import AgentSpec
+from benchmark.agent import AgentSpec, Observations, gather_transitions, success_observations
 from benchmark.tasks import condition_on_task, domain_of, has_task_indicator
 
 
@@ -48,10 +51,11 @@ def agent_tasks(spec: AgentSpec) -> tuple[str, ...]:
     return tuple(spec.tasks) if spec.task is None else (spec.task,)
 
 
-def example_observations(spec: AgentSpec) -> dict[int, np.ndarray]:
+def example_observations(spec: AgentSpec) -> dict[int, Observations]:
     """Each agent task's success examples (`AgentSpec.success_examples`), conditioned on it.
 
-    Dataset task id -> (n_i, ...) float32 observations, for every task of `agent_tasks` in its
+    Dataset task id -> (n_i, ...) float32 observations (on an image run ``{image, state}``
+    batches, `benchmark.agent.success_observations`), for every task of `agent_tasks` in its
     order; with a task indicator each set is set to its task (a no-op for examples that already
     carry it).
 
@@ -66,11 +70,19 @@ def example_observations(spec: AgentSpec) -> dict[int, np.ndarray]:
     out = {}
     for task in tasks:
         t = spec.data.tasks.index(task)
-        obs = np.asarray(spec.success_examples[task].observations, np.float32)
-        if not len(obs):
+        examples = spec.success_examples[task]
+        if not len(examples):
             raise ValueError(f"no success examples for task {task!r}")
+        obs = success_observations(examples, images=spec.images)
         out[t] = obs if relabel is None else relabel(obs, t)
     return out
+
+
+def as_observation(observation: Any) -> Any:
+    """An observation given to ``act`` as the learner takes it: float32 state, dicts as they are."""
+    if isinstance(observation, Mapping):
+        return observation
+    return np.asarray(observation, np.float32)
 
 
 def task_relabeler(suite: str, num_tasks: int) -> Relabel | None:
@@ -101,11 +113,16 @@ class TaskBalancedSampler:
             collected for the block's task).
         relabel: Sets the task indicator of the block's observations to its target; None when
             observations carry no indicator (nothing is relabeled).
+        images: The run observes images: observations are ``{image, state}`` batches
+            (`benchmark.agent.gather_transitions`).
     """
 
     def __init__(self, data: Any, targets: Sequence[int], batch_size: int,
-                 shared_fraction: float | None, relabel: Relabel | None):
-        self.data, self.relabel = data, relabel
+                 shared_fraction: float | None, relabel: Relabel | None, images: bool = False):
+        if images and relabel is not None:
+            raise ValueError("a task indicator lives in state vectors; image observations "
+                             "cannot be relabeled")
+        self.data, self.relabel, self.images = data, relabel, images
         targets = np.asarray(targets, np.int64)
         self.k = num_tasks = len(targets)
         if num_tasks < 1:
@@ -153,7 +170,7 @@ class TaskBalancedSampler:
         reward is the reward source's.
         """
         rows = self.rows(rng)
-        batch = self.data.gather(rows)
+        batch = gather_transitions(self.data, rows, images=self.images)
         batch.pop("rewards", None)
         batch.pop("reward_mask", None)
         if self.relabel is not None:
@@ -187,7 +204,8 @@ class MultiTaskCQL:
         self.reward_source, self.sharing = reward_source, sharing
         self.actions = ActionScaler(spec.action_space)  # the learner's actions live in [-1, 1]
         self.sampler = TaskBalancedSampler(data, [self.data_tasks.index(t) for t in self.tasks],
-                                           batch_size, sharing.shared_fraction, self.relabel)
+                                           batch_size, sharing.shared_fraction, self.relabel,
+                                           images=spec.images)
         reward_source.setup(data, self.relabel, spec.seed)
 
     def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
@@ -210,7 +228,7 @@ class MultiTaskCQL:
         Costs one forward of the critics at the batch's data actions (CDS/CUDS compute it for
         their weights anyway).
         """
-        t = {k: torch.from_numpy(np.ascontiguousarray(batch[k])) for k in
+        t = {k: as_tensors(batch[k]) for k in
              ("observations", "actions", "rewards", "next_observations", "terminated")}
         own = torch.from_numpy(batch["own"])
         computed: list[torch.Tensor] = []
@@ -235,7 +253,7 @@ class MultiTaskCQL:
 
     def act(self, observation: Any, task: str) -> np.ndarray:
         """The deterministic action for `task` (indicator set to `task` where there is one)."""
-        obs = np.asarray(observation, np.float32)
+        obs = as_observation(observation)
         if self.relabel is not None:
             obs = self.relabel(obs, self.data_tasks.index(task))
         return self.actions.to_env(self.learner.act(obs))

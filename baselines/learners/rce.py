@@ -47,6 +47,7 @@ import torch.nn.functional as F
 from gymnasium import spaces
 from torch import Tensor
 
+from baselines.components.encoders import as_tensors
 from baselines.components.networks import ActionScaler
 from baselines.learners.cql import (
     LOG_HALF,
@@ -57,8 +58,15 @@ from baselines.learners.cql import Config as CQLConfig
 from baselines.learners.multitask import (
     TaskBalancedSampler,
     agent_tasks,
+    as_observation,
     example_observations,
     task_relabeler,
+)
+from benchmark.agent import (
+    concat_observations,
+    gather_transitions,
+    index_observations,
+    num_observations,
 )
 
 #: CQL settings the RCE losses do not read: a value other than CQL's default is an error.
@@ -156,14 +164,18 @@ class RCE(ActorCritic):
 
     def losses(self, obs: Tensor, actions: Tensor, next_obs: Tensor, future_obs: Tensor,
                success: Tensor, noise: dict[str, Tensor]) -> tuple[Tensor, dict[str, Tensor]]:
-        """Classifier + conservative + actor loss from the pre-step parameters (features in)."""
+        """Classifier + conservative + actor loss from the pre-step parameters (features in).
+
+        The encoder learns from the classifier and conservative terms; the actor reads the
+        features detached (DrQ-v2; a no-op for ``identity`` features).
+        """
         c, rce = self.settings, self.config
         b = obs.shape[0]
         s = success.shape[0]
         gamma = c.discount
         k = b if rce.n_step == 1 else 2 * b  # states whose target classifier the target needs
 
-        pi_obs = self.actor(obs)
+        pi_obs = self.actor(obs.detach())
         with torch.no_grad():
             states = torch.cat([next_obs, future_obs, success])
             mean, log_std = self.actor(states)
@@ -189,7 +201,7 @@ class RCE(ActorCritic):
         critic_loss = (classifier + penalty).sum()
 
         a_new, logp = tanh_gaussian_sample(*pi_obs, noise["actor_eps"])
-        c_new = torch.sigmoid(self.critic(obs, a_new.unsqueeze(1), detach=True)).amin(0)
+        c_new = torch.sigmoid(self.critic(obs.detach(), a_new.unsqueeze(1), detach=True)).amin(0)
         actor_loss = (rce.entropy_coef * logp - c_new.squeeze(-1)).mean()
         info = {
             "critic/loss": critic_loss.detach(),
@@ -208,15 +220,20 @@ class RCE(ActorCritic):
 
         Args:
             batch: ``observations, actions, next_observations, future_observations`` (B, .) and
-                ``success_observations`` (S, ...), float32 tensors; observations go through the
-                encoder.
+                ``success_observations`` (S, ...): float32 tensors, or ``{image, state}`` dicts
+                of tensors; observations go through the encoder, augmented (an image encoder's
+                random shift, each batch its own). With ``n_step`` 1 the target reads s' alone
+                and ``future_observations`` is not encoded.
         """
-        obs = self.encode(batch["observations"])
-        success = self.encode(batch["success_observations"])
+        obs = self.encode(batch["observations"], augment=True)
+        success = self.encode(batch["success_observations"], augment=True)
         noise = self.sample_noise(obs.shape[0], success.shape[0])
-        return self.step(obs, torch.as_tensor(batch["actions"], device=self.device),
-                         self.encode(batch["next_observations"]),
-                         self.encode(batch["future_observations"]), success, noise)
+        with torch.no_grad():  # s' and s_{t+n} feed only the targets: no encoder gradient
+            next_obs = self.encode(batch["next_observations"], augment=True)
+            future = (next_obs if self.config.n_step == 1
+                      else self.encode(batch["future_observations"], augment=True))
+        return self.step(obs, torch.as_tensor(batch["actions"], device=self.device), next_obs,
+                         future, success, noise)
 
 
 def future_rows(episode_ids: np.ndarray, n_step: int) -> np.ndarray:
@@ -269,9 +286,9 @@ class MultiTaskRCE:
         self.tasks = agent_tasks(spec)
         targets = [data.tasks.index(t) for t in self.tasks]
         self.relabel = task_relabeler(spec.suite, len(self.tasks))
-        self.data = data
+        self.data, self.images, self.n_step = data, spec.images, config.n_step
         self.sampler = TaskBalancedSampler(data, targets, batch_size, shared_fraction,
-                                           self.relabel)
+                                           self.relabel, images=self.images)
         self.future = future_rows(data.episode_ids, config.n_step)
         if success_examples:
             self.success = list(example_observations(spec).values())
@@ -283,23 +300,31 @@ class MultiTaskRCE:
             empty = [task for task, r in zip(self.tasks, rows, strict=True) if not len(r)]
             if empty:
                 raise ValueError(f"no reward-1 rows (success examples) for tasks {empty}")
-            self.success = [data.next_observations[r] for r in rows]
+            self.success = [gather_transitions(data, r, self.images)["next_observations"]
+                            for r in rows]
         # Flat pool of success examples grouped by task, sampled like the sampler's own rows.
-        self.success_pool = np.concatenate(self.success)
-        self.success_sizes = np.array([len(x) for x in self.success])
+        self.success_pool = concat_observations(self.success)
+        self.success_sizes = np.array([num_observations(x) for x in self.success])
         self.success_starts = np.r_[0, np.cumsum(self.success_sizes)[:-1]]
         self.per_task = self.sampler.per_task
         self.success_target = np.repeat(targets, self.per_task)
         self.actions = ActionScaler(spec.action_space)
 
     def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """Relabeled replay rows with s_{t+n}, and per-task success examples."""
+        """Relabeled replay rows with s_{t+n}, and per-task success examples.
+
+        With ``n_step`` 1, s_{t+n} is s' itself (`future_rows`): the batch's next observations.
+        """
         batch = self.sampler.sample(rng)
         batch["actions"] = self.actions.to_unit(batch["actions"])
-        future = self.data.next_observations[self.future[batch["rows"]]]
+        if self.n_step == 1:  # future_rows(., 1) is every row itself: s_{t+1} = s'
+            future = batch["next_observations"]
+        else:
+            future = gather_transitions(self.data, self.future[batch["rows"]],
+                                        self.images)["next_observations"]
         u = rng.random((len(self.tasks), self.per_task))
         pos = self.success_starts[:, None] + np.floor(u * self.success_sizes[:, None]).astype(int)
-        success = self.success_pool[pos.reshape(-1)]
+        success = index_observations(self.success_pool, pos.reshape(-1))
         if self.relabel is not None:
             future = self.relabel(future, batch["target"])
             success = self.relabel(success, self.success_target)
@@ -311,12 +336,11 @@ class MultiTaskRCE:
         """One RCE step."""
         keys = ("observations", "actions", "next_observations", "future_observations",
                 "success_observations")
-        return self.learner.update({k: torch.from_numpy(np.ascontiguousarray(batch[k], np.float32))
-                                    for k in keys})
+        return self.learner.update({k: as_tensors(batch[k], np.float32) for k in keys})
 
     def act(self, observation: Any, task: str) -> np.ndarray:
         """The deterministic action for `task` (indicator set to `task` where there is one)."""
-        obs = np.asarray(observation, np.float32)
+        obs = as_observation(observation)
         if self.relabel is not None:
             obs = self.relabel(obs, self.data.tasks.index(task))
         return self.actions.to_env(self.learner.act(obs))
