@@ -70,15 +70,16 @@ class CEBORL(RCE):
         config: RCE learner settings (``cql.cql_alpha`` 0).
         seed: Seeds the learner.
         beta: Weight of term (a).
+        device: torch device of parameters and batches.
     """
 
     def __init__(self, observation_space: Any, act_dim: int, config: RCEConfig, seed: int,
-                 beta: float):
+                 beta: float, device: str | torch.device = "cpu"):
         if config.cql.cql_alpha != 0.0:
             raise ValueError("CEBORL's conservative weight is beta; leave rce.cql.cql_alpha at 0")
         if beta < 0.0:
             raise ValueError(f"beta must be >= 0, got {beta}")
-        super().__init__(observation_space, act_dim, config, seed)
+        super().__init__(observation_space, act_dim, config, seed, device)
         self.beta = beta
 
     def conservative(self, obs: Tensor, actions: Tensor, pi_obs: tuple[Tensor, Tensor],

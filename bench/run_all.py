@@ -20,6 +20,8 @@ BENCHES = [
     ("cql-cpu", ["bench_cql.py", "--samples", "4", "--hidden", "256,256",
                  "--out", "runs/bench/cql-cpu.json"]),
     ("data-sharing", ["bench_data_sharing.py", "--profile", "cpu", "--steps", "60"]),
+    # Image updates (CEBORL, CQL) through DrQ's conv encoder, multimodal paper configs, 1 thread.
+    ("images", ["bench_images.py"]),
     # Where the cpu update's time goes, with glibc's default malloc and with the runner's setting.
     ("profile-default", ["profile_cql.py", "--allocator", "default",
                          "--out", "runs/bench/cql_profile-default.json"]),

@@ -6,11 +6,14 @@ Registered here:
 
 - ``identity`` - flattens a state Box; refuses image observations (configure an image encoder).
 - ``conv`` - the convolutional encoder of DrQ (Kostrikov, Yarats and Fergus 2020, "Image
-  Augmentation Is All You Need", App. on the architecture; the SAC-AE encoder of Yarats et al.
-  2019): for ``Dict(image, state)`` observations (`benchmark.agent.IMAGE_KEY`) or a uint8 image
-  Box, four 3x3 convolutions with 32 channels (stride 2, then 1, 1, 1) and ReLU, flattened,
-  a linear layer to 50 features, LayerNorm and tanh. Pixels only: the ``state`` entry of an image
-  observation is not read (the example-based paper learns from the 64x64 images).
+  Augmentation Is All You Need: Regularizing Deep RL from Pixels", which keeps the encoder of
+  SAC-AE, Yarats et al. 2019): for ``Dict(image, state)`` observations
+  (`benchmark.agent.IMAGE_KEY`) or a uint8 image Box, four 3x3 convolutions with 32 channels
+  (stride 2, then 1, 1, 1) and ReLU, flattened, a linear layer to 50 features, LayerNorm and
+  tanh; DrQ-v2's orthogonal init. Pixels only: the ``state`` entry of an image observation is
+  not read (the example-based paper learns from the 64x64 images). On 64x64 frames the last
+  feature map is 25x25x32; one forward is ~22M multiply-adds per frame, so on one CPU thread an
+  image update costs several times a state update (bench/bench_images.py).
 
 An encoder's ``forward(obs, generator=None)`` receives observations as they come in batches and
 from the env (`benchmark.agent`: arrays, or ``{image, state}`` dicts of tensors): images arrive as

@@ -14,6 +14,10 @@ methods differ here (Sec. 3-5):
   ``examples`` with separate success examples as positives and all data as negatives (ORIL).
 - `GoalDistance` - minus the mean distance between s' and a batch of the task's success examples
   (d-CQL of the example-based paper).
+
+On an image run (`benchmark.agent.AgentSpec.images`) observations are ``{image, state}`` batches:
+the classifiers read them through their config's ``encoder`` (``conv``), `GoalDistance` compares
+the frames (``pixels``).
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ def test_identity_refuses_images_and_names_the_setting(space):
 
 def test_the_message_names_registered_image_encoders(monkeypatch):
     monkeypatch.setitem(encoders.ENCODERS, "tiny-cnn", lambda space: None)
-    with pytest.raises(ValueError, match=r"one of \['tiny-cnn'\]"):
+    with pytest.raises(ValueError, match=r"one of \['conv', 'tiny-cnn'\]"):
         encoders.make_encoder("identity", IMAGE_SPACES[0])
     with pytest.raises(ValueError, match="no encoder 'cnn'.*registered"):
         encoders.make_encoder("cnn", IMAGE_SPACES[0])
