@@ -29,6 +29,7 @@ from typing import Any, Protocol
 import numpy as np
 import torch
 import torch.nn.functional as F
+from gymnasium import spaces
 
 from baselines.components.encoders import Encoder, as_tensors, make_encoder
 from baselines.components.networks import MLP, mlp
@@ -38,6 +39,7 @@ from benchmark.agent import (
     concat_observations,
     gather_transitions,
     index_observations,
+    num_observations,
     observes_images,
 )
 
@@ -202,10 +204,8 @@ class LearnedClassifier:
         c = self.config
         g = torch.Generator().manual_seed(seed + 17)
         space = self.observation_space
-        if space is None:
-            from baselines.learners.cql import state_space
-
-            space = state_space(data.next_observations.shape[1])
+        if space is None:  # a flat state Box of the data's size
+            space = spaces.Box(-np.inf, np.inf, data.next_observations.shape[1:], np.float32)
         # The encoder draws its init first (``identity`` has no parameters: nothing is drawn).
         self.encoder = make_encoder(c.encoder, space, g)
         images = observes_images(space)
@@ -218,6 +218,7 @@ class LearnedClassifier:
             if images:
                 return gather_transitions(data, rows, images=True)["next_observations"]
             return data.next_observations[rows]
+
         tasks = sorted(self.examples) if self.examples is not None else range(len(data.tasks))
         k = len(tasks)
         per_task = max(1, c.batch_size // k)
@@ -249,8 +250,7 @@ class LearnedClassifier:
                 x = []
                 for t in tasks:
                     pos = examples[t]
-                    n_pos = len(pos[IMAGE_KEY]) if isinstance(pos, Mapping) else len(pos)
-                    x.append(index_observations(pos, rng.integers(0, n_pos, half)))
+                    x.append(index_observations(pos, rng.integers(0, num_observations(pos), half)))
                     x.append(next_obs(rng.integers(0, n_rows, per_task - half)))
                 return concat_observations(x), y_halves
         target = np.repeat(np.asarray(tasks), per_task)
