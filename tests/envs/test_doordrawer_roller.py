@@ -141,7 +141,7 @@ def test_images_are_aligned_with_observations():
 
 
 def test_start_option_places_one_task_at_another_tasks_start(roller):
-    """``start``: door-open data from door-close's start (door open), one-hot and reward door-open."""
+    """``start``: door-open data from door-close's start (door open), door-open one-hot."""
     base = roller.rollout("door-open", Behaviour("random"), 4)
     moved = roller.rollout("door-open", Behaviour("random", params=(("start", 1),)), 4)
     close = roller.rollout("door-close", Behaviour("random"), 4)

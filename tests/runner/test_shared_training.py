@@ -1,4 +1,4 @@
-"""A task-agnostic method (BC) in a per-task suite: one training per seed writes every task's file."""
+"""A task-agnostic method (BC) in a per-task suite: one training per seed writes every file."""
 
 import pytest
 
