@@ -11,8 +11,14 @@ Names. An export is of one dataset version through one view, and its name says b
   ``rewardless/<ns>``), e.g. ``rewardless/toy/reach-labeled-v1``;
 * npz file ``<ns>-<name>-<V>-vN.npz`` with its sidecar ``<ns>-<name>-<V>-vN.json``;
 
-where V is ``unlabeled``, ``labeled``, ``labeled-<task>`` or ``oracle``. Our version N is kept:
-it is bumped for any change of data, labels or env, which is what Minari's version means too.
+where V is ``unlabeled``, ``labeled``, ``labeled-<task>`` or ``oracle``, followed by ``-images``
+for an export with the image frames. Our version N is kept: it is bumped for any change of data,
+labels or env, which is what Minari's version means too.
+
+Images. An image export (``images=True``, datasets generated with frames) adds them: npz
+``images`` (M, H, W, 3) uint8 with ``image_index`` / ``next_image_index`` (N,) into it (each frame
+stored once); Minari observations become the env's own ``Dict(image, state)`` (the registered env
+with ``images=True``), the frames repeated per observation as Minari stores them.
 
 Rewards. ``rewards`` is the reward of each row's own task where the view labels the row and NaN
 where it does not (every row of ``unlabeled``, other tasks' rows of ``labeled:<task>``; the npz
@@ -72,8 +78,8 @@ class Exported:
     transitions: int
 
 
-def export_name(dataset_id: str, view: str | views.View) -> str:
-    """``<ns>/<name>-<view>-vN`` for our `dataset_id` through `view` (see the module docstring).
+def export_name(dataset_id: str, view: str | views.View, images: bool = False) -> str:
+    """``<ns>/<name>-<view>[-images]-vN`` for `dataset_id` through `view` (module docstring).
 
     Raises:
         ValueError: A view that is not a transitions view.
@@ -85,12 +91,12 @@ def export_name(dataset_id: str, view: str | views.View) -> str:
     slug = str(v).replace(":", "-")
     namespace, _, versioned = dataset_id.partition("/")
     name, version = re.fullmatch(r"(.+)-v(\d+)", versioned).groups()  # ids are validated
-    return f"{namespace}/{name}-{slug}-v{version}"
+    return f"{namespace}/{name}-{slug}{'-images' if images else ''}-v{version}"
 
 
-def minari_id(dataset_id: str, view: str | views.View) -> str:
-    """The Minari dataset id of an export, ``rewardless/<ns>/<name>-<view>-vN``."""
-    return f"{MINARI_NAMESPACE}/{export_name(dataset_id, view)}"
+def minari_id(dataset_id: str, view: str | views.View, images: bool = False) -> str:
+    """The Minari dataset id of an export, ``rewardless/<ns>/<name>-<view>[-images]-vN``."""
+    return f"{MINARI_NAMESPACE}/{export_name(dataset_id, view, images)}"
 
 
 def minari_root(root: Path | None = None) -> Path:
@@ -150,14 +156,11 @@ def export(
         raise ExportError(f"{dataset_id} holds success examples; only transitions datasets are "
                           "exported")
     parsed = views.parse(view)
-    name = export_name(dataset_id, parsed)
+    name = export_name(dataset_id, parsed, images)
     if isinstance(parsed, views.Labeled) and parsed.task not in (None, *spec.tasks):
         raise DatasetError(f"{dataset_id}: unknown task {parsed.task!r}; tasks: {spec.tasks}")
     if images and not spec.images:
         raise ExportError(f"{dataset_id} has no images; export it without --images")
-    if images and format == "minari":
-        raise ExportError("image observations are not exported to Minari yet; use --format npz "
-                          "--images, or export the states to Minari without --images")
     # Present and whole before anything is created (load checks the sha256s again).
     manifest_path = dataset_dir(dataset_id, root) / MANIFEST_NAME
     if not manifest_path.is_file():
@@ -179,7 +182,7 @@ def export(
     if format == "npz":
         path, side = _write_npz(data, target, sidecar, images)
     else:
-        path, side = _write_minari(data, spec.domain, target_dir, name, sidecar, force)
+        path, side = _write_minari(data, spec.domain, target_dir, name, sidecar, force, images)
     return Exported(format, path, side, name if format == "npz" else f"{MINARI_NAMESPACE}/{name}",
                     episodes, len(data))
 
@@ -284,7 +287,7 @@ def _write_npz(data: views.Transitions, target: Path, sidecar: dict[str, Any],
 
 
 def _write_minari(data: views.Transitions, domain: str, root: Path, name: str,
-                  sidecar: dict[str, Any], force: bool) -> tuple[Path, Path]:
+                  sidecar: dict[str, Any], force: bool, images: bool) -> tuple[Path, Path]:
     """Build the Minari dataset in a staging folder under `root`, then rename it into place."""
     import gymnasium as gym
     import minari
@@ -297,7 +300,7 @@ def _write_minari(data: views.Transitions, domain: str, root: Path, name: str,
     # The data were collected in the registered env (first task; the task switches at reset);
     # a method is evaluated in it behind the stability guard (evaluate.make_env). Minari records
     # both specs: recover_environment() and recover_environment(eval_env=True).
-    env = gym.make(record.env_id, task=data.tasks[0], images=False)
+    env = gym.make(record.env_id, task=data.tasks[0], images=images)
     eval_spec = sim.guard(env).spec
     staging = Path(tempfile.mkdtemp(dir=root, prefix=".rewardless-export-"))
     final = root / full_id
@@ -305,7 +308,7 @@ def _write_minari(data: views.Transitions, domain: str, root: Path, name: str,
         with _minari_root(staging):
             minari.create_dataset_from_buffers(
                 dataset_id=full_id,
-                buffer=list(_episodes(data)),
+                buffer=list(_episodes(data, images)),
                 env=env,
                 eval_env=eval_spec,
                 algorithm_name="rewardless behaviour policies (see the dataset card)",
@@ -336,8 +339,11 @@ def _write_minari(data: views.Transitions, domain: str, root: Path, name: str,
     return final, final / MINARI_SIDECAR
 
 
-def _episodes(data: views.Transitions) -> Iterator[Any]:
-    """One Minari `EpisodeBuffer` per episode of `data` (rows of an episode are contiguous)."""
+def _episodes(data: views.Transitions, images: bool = False) -> Iterator[Any]:
+    """One Minari `EpisodeBuffer` per episode of `data` (rows of an episode are contiguous).
+
+    With `images` the observations are the env's ``{"image", "state"}`` dict.
+    """
     from minari.data_collector import EpisodeBuffer
 
     own, task_rewards = _own_rewards(data)
@@ -351,11 +357,16 @@ def _episodes(data: views.Transitions) -> Iterator[Any]:
             k = task_rewards.shape[1]
             infos = {"task_rewards": np.concatenate(
                 [np.full((1, k), np.nan, np.float32), task_rewards[first:last]])}
+        observations: Any = np.concatenate([data.observations[first:last],
+                                            data.next_observations[last - 1 : last]])
+        if images:
+            frames = np.concatenate([data.image_index[first:last],
+                                     data.next_image_index[last - 1 : last]])
+            observations = {"image": data.images[frames], "state": observations}
         yield EpisodeBuffer(
             id=int(data.episode_ids[first]),
             options={"task": data.tasks[int(data.task_ids[first])]},
-            observations=np.concatenate([data.observations[first:last],
-                                         data.next_observations[last - 1 : last]]),
+            observations=observations,
             actions=data.actions[first:last],
             rewards=own[first:last],
             terminations=data.terminated[first:last],

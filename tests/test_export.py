@@ -172,3 +172,24 @@ def test_a_failed_npz_write_leaves_nothing(tmp_path, monkeypatch):
     with pytest.raises(ExportError, match="cannot write .*toy-reach-labeled-v1.npz"):
         export("toy/reach-v1", "npz", out=tmp_path)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_minari_image_export_holds_the_envs_dict_observations(minari_root):
+    """Frames and states per observation, as the env with images observes them."""
+    minari = pytest.importorskip("minari")
+    dataset_id = "multimodal/replay-tiny-v1"
+    data.get(dataset_id, log=lambda _: None)  # present, or regenerated with its frames
+    done = export(dataset_id, "minari", view="unlabeled", images=True)
+    assert done.path == minari_root / minari_id(dataset_id, "unlabeled", images=True)
+    assert done.name.endswith("-unlabeled-images-v1")
+    ours = data.load(dataset_id, view="unlabeled", images=True)
+    theirs = minari.load_dataset(done.name)
+    assert theirs.total_steps == len(ours)
+    env = theirs.recover_environment()
+    assert set(env.observation_space.spaces) == {"image", "state"}
+    env.close()
+    for (rows, states), ep in zip(_episodes_of(ours), theirs.iterate_episodes(), strict=True):
+        frames = np.concatenate([ours.image_index[rows], ours.next_image_index[rows[-1:]]])
+        np.testing.assert_array_equal(ep.observations["image"], ours.images[frames])
+        np.testing.assert_array_equal(ep.observations["state"], states)
+        assert ep.observations["image"].dtype == np.uint8
