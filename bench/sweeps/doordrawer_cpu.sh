@@ -7,10 +7,12 @@
 #
 #   bash bench/sweeps/doordrawer_cpu.sh                 # all seeds, one worker
 #   SEEDS="0 1" WORKERS=2 bash bench/sweeps/doordrawer_cpu.sh
+#   THREADS=1 bash bench/sweeps/doordrawer_cpu.sh       # one core, the other left free
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 METHODS=${METHODS:-uds,cuds,no-sharing,bc,random,cds,sharing-all,reward-predictor,vice,rce}
 for seed in ${SEEDS:-0 1 2 3 4 5}; do
   .venv/bin/python -m benchmark.cli run --profile cpu --suite doordrawer --methods "$METHODS" \
-    --seeds "$seed" --workers "${WORKERS:-1}" --force ${RESULTS:+--results "$RESULTS"}
+    --seeds "$seed" --workers "${WORKERS:-1}" --force ${RESULTS:+--results "$RESULTS"} \
+    ${THREADS:+--threads "$THREADS"}
 done
