@@ -5,7 +5,7 @@ WORKERS ?= 2
 export MUJOCO_GL ?= egl
 
 .PHONY: install test regression regression-update lint bench data tables site reproduce-tables \
-	wheel-check clean
+	wheel-check clean ant-reacher
 
 install:  ## create .venv with the pinned versions behind every published number
 	test -x $(PY) || python3.11 -m venv .venv || python3 -m venv .venv
@@ -26,7 +26,7 @@ wheel-check:  ## build the wheel, install it in a fresh venv outside the checkou
 	.ci/wheel-smoke $(PY)
 
 lint:
-	$(PY) -m ruff check benchmark baselines tests bench
+	$(PY) -m ruff check benchmark baselines tests bench tools
 
 bench:
 	$(PY) bench/run_all.py
@@ -34,11 +34,17 @@ bench:
 data:  ## generate (or download) and verify the door/drawer datasets
 	$(PY) -m benchmark.cli datasets get doordrawer/multitask-v1 doordrawer/multitask-tiny-v1 --workers $(WORKERS)
 
+ant-reacher:  ## train (or resume) the AntMaze goal reacher and publish it into datasets/antmaze/ant-goal-reacher-v1/ (hours on CPU)
+	$(PY) tools/train_ant_reacher.py antmaze/ant-goal-reacher-v1
+
 tables:  ## render every table from existing results only (seconds)
 	$(PY) -m benchmark.cli tables --profile $(PROFILE)
 
 site:  ## build the static leaderboard site (leaderboard/site/) from results and submissions
 	$(PY) -m benchmark.cli leaderboard build
 
-reproduce-tables:  ## retrain every table's runs at PROFILE into runs/reproduce/, render, compare with the committed
+reproduce-ant-reacher:  ## train (or resume) the AntMaze goal reacher and publish it into datasets/antmaze/ant-goal-reacher-v1/ (hours on CPU)
+	$(PY) tools/train_ant_reacher.py antmaze/ant-goal-reacher-v1
+
+tables:  ## retrain every table's runs at PROFILE into runs/reproduce/, render, compare with the committed
 	$(PY) -m benchmark.cli reproduce --profile $(PROFILE) --workers $(WORKERS)

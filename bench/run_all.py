@@ -27,6 +27,8 @@ BENCHES = [
                          "--out", "runs/bench/cql_profile-default.json"]),
     ("profile-keep", ["profile_cql.py", "--allocator", "keep",
                       "--out", "runs/bench/cql_profile-keep.json"]),
+    # The AntMaze goal reacher's training: env, SAC updates, our loop vs stable-baselines3.
+    ("ant-reacher", ["bench_ant_reacher.py"]),
 ]
 
 
