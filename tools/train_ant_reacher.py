@@ -335,9 +335,9 @@ class Trainer:
         env, eval_env = AntGoalEnv(cfg.task), AntGoalEnv(cfg.task)
         started = time.perf_counter()
         segment_step, segment_t = self.step, started
-        start_step = self.step
+        clock: list[tuple[int, float]] = []  # (step, time) of this session's first update
         while self.step < cfg.total_steps:
-            self._episode(env)
+            self._episode(env, clock)
             if self.step >= self.next_eval or self.step >= cfg.total_steps:
                 self.next_eval = (self.step // cfg.eval_every + 1) * cfg.eval_every
                 rate = (self.step - segment_step) / max(time.perf_counter() - segment_t, 1e-9)
@@ -347,10 +347,7 @@ class Trainer:
                 self.next_checkpoint = (self.step // cfg.checkpoint_every + 1) \
                     * cfg.checkpoint_every
                 self.checkpoint(started)
-                rate = (self.step - start_step) / max(time.perf_counter() - started, 1e-9)
-                left = (cfg.total_steps - self.step) / max(rate, 1e-9) / 60
-                self.log(f"checkpoint at step {self.step}/{cfg.total_steps} ({rate:.0f} steps/s "
-                         f"this session, ~{left:.0f} min left)")
+                self.log(f"checkpoint at step {self.step}/{cfg.total_steps}" + self._eta(clock))
                 if stop_at is not None and self.step >= stop_at:
                     break
         env.close()
@@ -358,7 +355,15 @@ class Trainer:
         self.wall_s += time.perf_counter() - started
         return self.step >= cfg.total_steps
 
-    def _episode(self, env: AntGoalEnv) -> None:
+    def _eta(self, clock: list[tuple[int, float]]) -> str:
+        """Steps/s with updates this session and the time left at that rate."""
+        if not clock or self.step <= clock[0][0]:
+            return ""
+        rate = (self.step - clock[0][0]) / max(time.perf_counter() - clock[0][1], 1e-9)
+        left = (self.cfg.total_steps - self.step) / rate / 60
+        return f" ({rate:.0f} steps/s with updates, ~{left:.0f} min left)"
+
+    def _episode(self, env: AntGoalEnv, clock: list[tuple[int, float]]) -> None:
         """One training episode (it ends early at ``total_steps``)."""
         cfg = self.cfg
         obs, _ = env.reset(seed=episode_seed(cfg.seed, 0, self.episode))
@@ -373,6 +378,8 @@ class Trainer:
                             next_observations=next_obs, terminated=float(terminated))
             self.step += 1
             if self.step >= cfg.random_steps:
+                if not clock:
+                    clock.append((self.step, time.perf_counter()))
                 self.last_update = self.learner.update(
                     self.buffer.sample(self.rng, cfg.batch_size))
             total += reward
@@ -385,6 +392,7 @@ class Trainer:
 
     def _record(self, result: dict[str, float], started: float, rate: float) -> None:
         wall = self.wall_s + time.perf_counter() - started
+        # steps_per_s: env steps since the previous evaluation per second, evaluation excluded.
         record = {"step": self.step, "episodes": self.episode, "wall_s": round(wall, 1),
                   "steps_per_s": round(rate, 1), "eval": result,
                   "train": self.stats.summary(), "sac": self.last_update}
@@ -393,12 +401,10 @@ class Trainer:
             f.write(json.dumps(record) + "\n")
             f.flush()
         self.curve_lines += 1
-        left = (self.cfg.total_steps - self.step) / max(rate, 1e-9)
-        self.log(f"step {self.step}/{self.cfg.total_steps} | {rate:.0f} steps/s | eval success "
+        self.log(f"step {self.step}/{self.cfg.total_steps} | eval success "
                  f"{result['success']:.2f}, return {result['return']:.1f}, goals/episode "
                  f"{result['goals_reached']:.1f}, falls {result['falls']} | train return "
-                 f"{record['train']['return']:.1f} | {wall / 60:.1f} min, ~{left / 60:.0f} "
-                 f"min left")
+                 f"{record['train']['return']:.1f} | {wall / 60:.1f} min of training")
 
     # ------------------------------------------------------------------------------ publish
 
