@@ -32,10 +32,12 @@ count but not the cells. A task is named by its D4RL goal, ``goal-20-4`` for (20
 Planner. `WaypointPlanner` is D4RL's navigation controller (``create_navigation_policy`` and
 ``_get_best_next_rowcol`` in ``maze_env.py``): the ant's cell and the goal's cell; in the goal's
 cell the waypoint is the goal itself, elsewhere it is the centre of the next cell on a shortest
-4-connected path of free cells (breadth-first search from the goal). Ties between equally short
-paths are broken in D4RL's neighbour order (left, right, down, up in the map). Deviation: D4RL
-finds a point's cell as ``int(1 + xy / 4)``, which puts cell borders through cell centres (half a
-cell off); we use the cell that contains the point.
+4-connected path of free cells (breadth-first search from the goal). Deviations: ties between
+equally short paths are broken by a fixed neighbour order (left, right, down, up in the map: the
+order D4RL lists them in; its own tie-break follows its search's visiting order, so where two
+paths are equally short its choice can differ from ours); and D4RL finds a point's cell as
+``int(1 + xy / 4)``, which puts cell borders through cell centres (half a cell off), where we use
+the cell that contains the point.
 """
 
 from __future__ import annotations
@@ -83,7 +85,7 @@ LARGE_LAYOUT = (
 MEDIUM_GOALS_D4RL = ((20, 4), (0, 16), (16, 20))
 LARGE_GOALS_D4RL = ((20, 0), (16, 8), (36, 8), (4, 16), (12, 24), (20, 24), (32, 24))
 
-# D4RL's neighbour order in _get_best_next_rowcol: left, right, down, up (as (drow, dcol)).
+# Tie-break order of equally short paths, (drow, dcol): left, right, down, up (D4RL lists them so).
 _NEIGHBOURS = ((0, -1), (0, 1), (1, 0), (-1, 0))
 
 
