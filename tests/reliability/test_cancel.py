@@ -85,7 +85,10 @@ if __name__ == "__main__":
 def test_a_signalled_pool_terminates_workers_busy_with_long_tasks(tmp_path, sig):
     script = tmp_path / "pool.py"
     script.write_text(_POOL_SCRIPT)
-    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    # A shell's background job (`pytest ... &`) starts with SIGINT ignored, and an ignored
+    # signal stays ignored across exec: give the child the default handling a terminal gives.
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert parent.stdout.readline().strip() == "started"
         deadline = time.monotonic() + 30
