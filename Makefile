@@ -43,8 +43,5 @@ tables:  ## render every table from existing results only (seconds)
 site:  ## build the static leaderboard site (leaderboard/site/) from results and submissions
 	$(PY) -m benchmark.cli leaderboard build
 
-reproduce-ant-reacher:  ## train (or resume) the AntMaze goal reacher and publish it into datasets/antmaze/ant-goal-reacher-v1/ (hours on CPU)
-	$(PY) tools/train_ant_reacher.py antmaze/ant-goal-reacher-v1
-
-tables:  ## retrain every table's runs at PROFILE into runs/reproduce/, render, compare with the committed
+reproduce-tables:  ## retrain every table's runs at PROFILE into runs/reproduce/, render, compare with the committed
 	$(PY) -m benchmark.cli reproduce --profile $(PROFILE) --workers $(WORKERS)
