@@ -1,5 +1,6 @@
 """Process-level settings of the runner."""
 
+import os
 import subprocess
 import sys
 
@@ -27,12 +28,18 @@ print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
 
 
 def _faults(mode: str) -> int:
+    # glibc's mmap threshold starts at 128 KiB and then moves with the sizes freed (dynamic
+    # threshold), so how many of the update's 6.8 MB buffers stay mmapped by default depended on
+    # the process's history: 10k-46k faults per 10 updates across runs. Setting the threshold to
+    # its initial value pins it (mallopt(3)), so "default" is glibc's allocator before that drift,
+    # every time (measured 143k); keep_freed_memory then turns mmap off whatever the threshold.
+    env = {**os.environ, "MALLOC_MMAP_THRESHOLD_": "131072"}
     out = subprocess.run([sys.executable, "-c", FAULTS, mode], capture_output=True, text=True,
-                         timeout=120, check=True)
+                         timeout=120, check=True, env=env)
     return int(out.stdout)
 
 
 def test_keep_freed_memory_stops_the_updates_buffers_from_being_faulted_in_again():
     default, kept = _faults("default"), _faults("keep")
     assert default > 20_000  # cpu-shape CQL updates: freed buffers unmapped, faulted in again
-    assert kept < default / 5  # measured 69k vs 4k page faults over 10 updates
+    assert kept < default / 5  # measured 143k vs 1.7k page faults over 10 updates
