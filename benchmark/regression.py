@@ -93,6 +93,9 @@ STATISTICS: dict[str, str] = {
                           "stepped 0.01, conservative sign flipped 0.95 (normally 0.37-0.42)",
     "critic/c_success_mean": "RCE's classifier at the success examples: same mutations 0.12, "
                              "0.002, 0.998 (normally 0.54-0.63)",
+    "critic/conservative_gap": "CEBORL's term (a), C at uniform actions minus C at the data "
+                               "actions: with its sign flipped 0.0003 (normally -0.12), "
+                               "where only the entropy moved otherwise, and barely (1.35)",
 }
 
 #: How a band is widened beyond the seeds' range (`band`); recorded in the band file.

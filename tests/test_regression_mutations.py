@@ -43,6 +43,23 @@ MUTATIONS = {
          '{"params": list(self.actor.parameters()), "lr": 0.0}'),
         ("bc.py", "torch.optim.Adam(params, lr=config.lr)", "torch.optim.Adam(params, lr=0.0)"),
     ], ["bc", "rce"]),
+    # CEBORL's own conservative term (Eq. 10 (a)) minimised with the wrong sign.
+    "ceborl-conservative-sign-flipped": ([
+        ("ceborl.py", "return f[..., 0], self.beta * term,",
+         "return f[..., 0], -self.beta * term,"),
+    ], ["ceborl"]),
+    # ORIL's classifier draws its positives from the data instead of the success examples (it
+    # can no longer tell success from the rest: every row's reward ~0.5).
+    "examples-ignored-by-the-classifier": ([
+        ("components/rewards.py",
+         "x.append(index_observations(pos, rng.integers(0, num_observations(pos), half)))",
+         "x.append(next_obs(rng.integers(0, n_rows, half)))"),
+    ], ["oril"]),
+    # d-CQL rewards the distance to the goal examples instead of minus it.
+    "goal-distance-sign-flipped": ([
+        ("components/rewards.py", "out[rows] = -d.mean(1).numpy()",
+         "out[rows] = d.mean(1).numpy()"),
+    ], ["d-cql"]),
     # Shared rows keep their source task's one-hot (the sampler skips the relabeling; own rows
     # carry their own task's already). UDS still scores 1.0 on toy.
     "task-indicator-not-relabeled": ([
