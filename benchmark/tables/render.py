@@ -21,7 +21,7 @@ from benchmark import paths, stats
 from benchmark import protocol as protocol_mod
 from benchmark.agent import methods
 from benchmark.results import RESULTS_ROOT
-from benchmark.tables.findings import FINDINGS, compare
+from benchmark.tables.findings import FINDINGS, Comparison, Finding, compare
 from benchmark.tables.scores import Collection, collect
 from benchmark.tables.specs import NOT_YET, TABLES, UNAVAILABLE, Column, TableSpec
 
@@ -218,40 +218,84 @@ def provenance(coll: Collection, pairs: list[tuple[str, str]]) -> str:
     return "\n".join(["Produced by:", *lines]) if lines else ""
 
 
-def aggregates_markdown(coll: Collection) -> str:
-    """IQM (stratified bootstrap CI) per method and P(improvement) over a reference, per suite."""
-    out = [f"## Aggregate statistics (profile `{coll.profile}`)", "",
-           "IQM and probability of improvement from rliable (stratified bootstrap, 95% CIs) "
-           "over the (seeds x tasks) score matrix of each method.", ""]
+@dataclass(frozen=True)
+class AggregateRow:
+    """IQM and probability of improvement of one method of one suite (`aggregate_rows`).
+
+    Attributes:
+        suite: The suite.
+        method: The method.
+        seeds: Seeds (rows of the score matrix).
+        iqm: rliable's interquartile mean with its stratified-bootstrap 95% interval.
+        reference: The method `p_improvement` compares with.
+        p_improvement: P(method > reference) with its interval; None for the reference itself.
+    """
+
+    suite: str
+    method: str
+    seeds: int
+    iqm: stats.Interval
+    reference: str
+    p_improvement: stats.Interval | None
+
+
+def aggregate_rows(coll: Collection) -> list[AggregateRow]:
+    """Per suite and method: IQM and P(improvement) over No Sharing (else BC, else random)."""
+    rows = []
     for suite in sorted({s for s, _ in coll.runs}):
         mats = {m: x for (s, m) in coll.runs if s == suite
                 if (x := coll.suite_scores(suite, m)) is not None}
         if not mats:
             continue
         ref = next((r for r in ("no-sharing", "bc", "random") if r in mats), sorted(mats)[0])
-        out += [f"### {suite}", "",
-                f"| Method | seeds | IQM [95% CI] | P(method > {ref}) [95% CI] |",
-                "|---|---|---|---|"]
         for m, x in sorted(mats.items()):
-            q = stats.iqm(x, reps=1000)
-            poi = "-" if m == ref else _interval(stats.probability_of_improvement(x, mats[ref],
-                                                                                  reps=1000))
-            out.append(f"| {m} | {len(x)} | {_interval(q)} | {poi} |")
+            poi = None if m == ref else stats.probability_of_improvement(x, mats[ref], reps=1000)
+            rows.append(AggregateRow(suite, m, len(x), stats.iqm(x, reps=1000), ref, poi))
+    return rows
+
+
+AGGREGATES_NOTE = ("IQM and probability of improvement from rliable (stratified bootstrap, 95% "
+                   "CIs) over the (seeds x tasks) score matrix of each method.")
+
+
+def aggregates_markdown(coll: Collection) -> str:
+    """`aggregate_rows` as Markdown, one table per suite."""
+    out = [f"## Aggregate statistics (profile `{coll.profile}`)", "", AGGREGATES_NOTE, ""]
+    rows = aggregate_rows(coll)
+    for suite in dict.fromkeys(r.suite for r in rows):
+        mine = [r for r in rows if r.suite == suite]
+        out += [f"### {suite}", "",
+                f"| Method | seeds | IQM [95% CI] | P(method > {mine[0].reference}) [95% CI] |",
+                "|---|---|---|---|"]
+        for r in mine:
+            poi = "-" if r.p_improvement is None else _interval(r.p_improvement)
+            out.append(f"| {r.method} | {r.seeds} | {_interval(r.iqm)} | {poi} |")
         out.append("")
     return "\n".join(out)
 
 
-def findings_markdown(coll: Collection, paper: dict) -> str:
-    """The papers' comparisons (`findings.FINDINGS`) checked on this profile's results."""
-    out = [f"## The papers' findings, checked (profile `{coll.profile}`)", "",
-           "Difference of the per-seed average success (a - b, percentage points) with a 95% Welch "
-           "t-interval, rliable P(a > b), and the verdict the interval allows "
-           "(benchmark/tables/findings.py). Paper: the difference of the published averages."
-           + (" Smoke results check the plumbing only: these verdicts mean nothing."
-              if coll.profile == "smoke" else ""), "",
-           "| Finding | a vs b (ours, %) | a - b [95% CI] | P(a > b) | seeds | verdict | paper |",
-           "|---|---|---|---|---|---|---|"]
-    for f in FINDINGS:
+@dataclass(frozen=True)
+class FindingRow:
+    """One of the papers' findings checked on one profile's results (`finding_rows`).
+
+    Attributes:
+        finding: The claim.
+        comparison: Our evidence; None when a method has no results (`missing`).
+        missing: The methods without results.
+        published: The published averages and their difference, or "-" where not published.
+    """
+
+    finding: Finding
+    comparison: Comparison | None
+    missing: tuple[str, ...]
+    published: str
+
+
+def finding_rows(coll: Collection, paper: dict,
+                 findings: tuple[Finding, ...] = FINDINGS) -> list[FindingRow]:
+    """Each finding with our comparison (`findings.compare`) and the paper's difference."""
+    rows = []
+    for f in findings:
         pa = paper.get(f.paper_table, {}).get(f.a, {}).get(f.paper_column)
         pb = paper.get(f.paper_table, {}).get(f.b, {}).get(f.paper_column)
         published = "-"
@@ -259,16 +303,37 @@ def findings_markdown(coll: Collection, paper: dict) -> str:
             va, vb = (f.paper_percent * (v[0] if isinstance(v, list) else v) for v in (pa, pb))
             published = f"{va:.1f} vs {vb:.1f} ({va - vb:+.1f})"
         xa, xb = coll.suite_scores(f.suite, f.a), coll.suite_scores(f.suite, f.b)
-        label = f"{f.claim} ({f.source})"
-        if xa is None or xb is None:
-            missing = ", ".join(m for m, x in ((f.a, xa), (f.b, xb)) if x is None)
-            out.append(f"| {label} | no results for {missing} | | | | | {published} |")
+        missing = tuple(m for m, x in ((f.a, xa), (f.b, xb)) if x is None)
+        c = None if missing else compare(xa, xb, f.relation, f.margin)
+        rows.append(FindingRow(f, c, missing, published))
+    return rows
+
+
+def findings_note(profile: str) -> str:
+    """What the findings table shows, and, at the smoke profile, that it means nothing."""
+    return ("Difference of the per-seed average success (a - b, percentage points) with a 95% "
+            "Welch t-interval, rliable P(a > b), and the verdict the interval allows "
+            "(benchmark/tables/findings.py). Paper: the difference of the published averages."
+            + (" Smoke results check the plumbing only: these verdicts mean nothing."
+               if profile == "smoke" else ""))
+
+
+def findings_markdown(coll: Collection, paper: dict) -> str:
+    """The papers' comparisons (`findings.FINDINGS`) checked on this profile's results."""
+    out = [f"## The papers' findings, checked (profile `{coll.profile}`)", "",
+           findings_note(coll.profile), "",
+           "| Finding | a vs b (ours, %) | a - b [95% CI] | P(a > b) | seeds | verdict | paper |",
+           "|---|---|---|---|---|---|---|"]
+    for r in finding_rows(coll, paper):
+        label = f"{r.finding.claim} ({r.finding.source})"
+        c = r.comparison
+        if c is None:
+            out.append(f"| {label} | no results for {', '.join(r.missing)} | | | | | "
+                       f"{r.published} |")
             continue
-        c = compare(xa, xb, f.relation, f.margin)
-        ours = f"{c.mean_a:.1f} vs {c.mean_b:.1f}"
-        out.append(f"| {label} | {ours} | {c.diff:+.1f} [{c.low:+.1f}, {c.high:+.1f}] | "
-                   f"{_interval(c.p_improvement)} | {c.seeds[0]} / {c.seeds[1]} | {c.verdict} | "
-                   f"{published} |")
+        out.append(f"| {label} | {c.mean_a:.1f} vs {c.mean_b:.1f} | {c.diff:+.1f} "
+                   f"[{c.low:+.1f}, {c.high:+.1f}] | {_interval(c.p_improvement)} | "
+                   f"{c.seeds[0]} / {c.seeds[1]} | {c.verdict} | {r.published} |")
     return "\n".join(out)
 
 

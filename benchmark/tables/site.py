@@ -27,9 +27,20 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from benchmark import protocol as protocol_mod
+from benchmark import stats
 from benchmark.errors import RewardlessError
 from benchmark.results import Problem, RunResult, result_path
-from benchmark.tables.render import Cell, leaderboard_cells, paper_values, table_cells
+from benchmark.tables.findings import FINDINGS, Finding
+from benchmark.tables.render import (
+    AGGREGATES_NOTE,
+    Cell,
+    aggregate_rows,
+    finding_rows,
+    findings_note,
+    leaderboard_cells,
+    paper_values,
+    table_cells,
+)
 from benchmark.tables.scores import Collection, Source, collect
 from benchmark.tables.specs import TABLES
 
@@ -381,6 +392,66 @@ def tables_page(coll: Collection, paper: dict) -> str:
     return _page("Paper tables", profile, "\n".join(body), depth=1)
 
 
+def _interval_td(i: stats.Interval, profile: str, points: bool = False) -> str:
+    """A numeric ``<td>`` of an estimate with its interval (`points`: percentage points)."""
+    text = (f"{i.value:+.1f} [{i.low:+.1f}, {i.high:+.1f}]" if points
+            else f"{i.value:.2f} [{i.low:.2f}, {i.high:.2f}]")
+    return (f'<td class="num" data-value="{i.value!r}" data-low="{i.low!r}" '
+            f'data-high="{i.high!r}" data-profile="{esc(profile)}">{esc(text)}</td>')
+
+
+def findings_page(coll: Collection, paper: dict,
+                  findings: tuple[Finding, ...] = FINDINGS) -> str:
+    """The papers' findings checked on one profile, and each suite's aggregate statistics."""
+    profile = coll.profile
+    body = [f"<p>{esc(findings_note(profile))}</p>",
+            "<h2>The papers' findings</h2>",
+            f'<table class="sortable findings" id="findings" data-profile="{esc(profile)}">'
+            f"<caption>profile {esc(profile)}</caption><thead><tr>"
+            '<th data-sort="text">finding</th><th data-sort="text">suite</th>'
+            '<th data-sort="text">a vs b (ours, %)</th>'
+            '<th data-sort="number">a - b [95% CI]</th><th data-sort="number">P(a &gt; b)</th>'
+            '<th data-sort="text">seeds</th><th data-sort="text">verdict</th>'
+            '<th data-sort="text">paper</th></tr></thead><tbody>']
+    for r in finding_rows(coll, paper, findings):
+        f, c = r.finding, r.comparison
+        head = (f'<tr data-claim="{esc(f.claim)}" data-a="{esc(f.a)}" data-b="{esc(f.b)}" '
+                f'data-verdict="{esc(c.verdict if c else "no results")}">'
+                f'<td>{esc(f.claim)} <small>({esc(f.source)})</small></td><td>{esc(f.suite)}</td>')
+        if c is None:
+            # One cell per column (no colspan), so that sorting any column finds its cell.
+            body.append(head + f'<td class="none">no results for {esc(", ".join(r.missing))}'
+                        '</td><td class="none"></td><td class="none"></td><td class="none"></td>'
+                        f'<td class="verdict">no results</td><td>{esc(r.published)}</td></tr>')
+            continue
+        diff = stats.Interval(c.diff, c.low, c.high)
+        body.append(head + f"<td>{c.mean_a:.1f} vs {c.mean_b:.1f}</td>"
+                    + _interval_td(diff, profile, points=True)
+                    + _interval_td(c.p_improvement, profile)
+                    + f"<td>{c.seeds[0]} / {c.seeds[1]}</td>"
+                    f'<td class="verdict">{esc(c.verdict)}</td><td>{esc(r.published)}</td></tr>')
+    body.append("</tbody></table>")
+    body.append(f"<h2>Aggregate statistics</h2><p>{esc(AGGREGATES_NOTE)}</p>")
+    rows = aggregate_rows(coll)
+    for suite in dict.fromkeys(r.suite for r in rows):
+        mine = [r for r in rows if r.suite == suite]
+        body.append(f'<h3 id="aggregates-{slug(suite)}">{esc(suite)}</h3>'
+                    f'<table class="sortable aggregates" data-suite="{esc(suite)}" '
+                    f'data-profile="{esc(profile)}"><thead><tr>'
+                    '<th data-sort="text">method</th><th data-sort="number">seeds</th>'
+                    '<th data-sort="number">IQM [95% CI]</th>'
+                    f'<th data-sort="number">P(method &gt; {esc(mine[0].reference)})</th>'
+                    "</tr></thead><tbody>")
+        for r in mine:
+            poi = ('<td class="none">reference</td>' if r.p_improvement is None
+                   else _interval_td(r.p_improvement, profile))
+            body.append(f'<tr data-method="{esc(r.method)}"><td><a href="{esc(slug(suite))}.html'
+                        f'#prov-{slug(r.method)}">{esc(r.method)}</a></td><td>{r.seeds}</td>'
+                        + _interval_td(r.iqm, profile) + poi + "</tr>")
+        body.append("</tbody></table>")
+    return _page("Findings and aggregates", profile, "\n".join(body), depth=1)
+
+
 def scores_json(coll: Collection) -> str:
     """The site's numbers as JSON: per suite and method, its kind, per-seed scores and cells."""
     out: dict = {"profile": coll.profile, "suites": {}}
@@ -420,6 +491,8 @@ def _index(colls: list[Collection], meta: dict[str, dict[str, str | None]]) -> s
                          f"{esc(suite)}</a> ({esc(counts)})</li>")
         items.append(f'<li><a href="{esc(slug(profile))}/tables.html">paper tables</a>, ours '
                      "beside the published values</li>")
+        items.append(f'<li><a href="{esc(slug(profile))}/findings.html">the papers\' '
+                     "findings</a>, checked with their intervals, and aggregate statistics</li>")
         items.append(f'<li><a href="{esc(slug(profile))}/scores.json">scores.json</a> (the '
                      "numbers of these pages)</li>")
         body.append("<ul>" + "".join(items) + "</ul>")
@@ -472,6 +545,7 @@ def render_site(colls: list[Collection], meta: dict[str, dict[str, str | None]])
         for suite in sorted({s for s, _ in coll.runs}):
             files[f"{base}/{slug(suite)}.html"] = suite_page(coll, suite, meta)
         files[f"{base}/tables.html"] = tables_page(coll, paper)
+        files[f"{base}/findings.html"] = findings_page(coll, paper)
         files[f"{base}/scores.json"] = scores_json(coll)
     return files
 

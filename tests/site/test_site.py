@@ -13,10 +13,12 @@ import pytest
 from cdp import Browser, chromium_binary
 from site_runs import OUTSIDE
 
+from benchmark import stats
 from benchmark.cli import main
 from benchmark.submission import add
+from benchmark.tables.findings import FINDINGS, Finding, compare
 from benchmark.tables.scores import collect
-from benchmark.tables.site import MARKER, SiteError, build, sources
+from benchmark.tables.site import MARKER, SiteError, build, findings_page, sources
 
 #: Where a screenshot for the docs is also written when set (``docs/site-screenshot.png``).
 SCREENSHOT_VAR = "REWARDLESS_SITE_SCREENSHOT"
@@ -51,6 +53,41 @@ def test_numbers_are_the_score_layers(site):
     numbers = re.findall(r'<td class="num"[^>]*>', page)
     assert numbers and all('data-profile="smoke"' in td for td in numbers)
     assert not (out / "cpu").exists()  # no cpu results: no cpu pages, never a mix
+
+
+def _rows(page: str, table_id: str) -> list[str]:
+    body = page.split(f'id="{table_id}"', 1)[1].split("</table>", 1)[0]
+    return re.findall(r"<tr data-[^>]*>.*?</tr>", body, flags=re.S)
+
+
+def test_findings_page_numbers_are_the_score_layers(site):
+    out, coll = site
+    page = (out / "smoke" / "findings.html").read_text()
+    assert 'href="smoke/findings.html"' in (out / "index.html").read_text()
+    assert "Smoke results check the plumbing only" in page
+    # The papers' findings concern suites without results here: each row says so, none scores.
+    rows = _rows(page, "findings")
+    assert [re.search(r'data-claim="([^"]*)"', r).group(1) for r in rows] == [
+        f.claim for f in FINDINGS]
+    assert all('data-verdict="no results"' in r for r in rows)
+    # Aggregates: rliable's IQM of each method's (seeds x tasks) matrix, as the score layer has it.
+    agg = page.split('data-suite="toy"', 1)[1].split("</table>", 1)[0]
+    for method in ("bc", "random", OUTSIDE):
+        row = re.search(rf'<tr data-method="{method}">.*?</tr>', agg, flags=re.S).group(0)
+        iqm = stats.iqm(coll.suite_scores("toy", method), reps=1000)
+        values = [float(v) for v in re.findall(r'data-value="([^"]+)"', row)]
+        assert values[0] == iqm.value
+        assert (len(values) == 1) == (method == "bc")  # bc is the reference: no P(improvement)
+
+    # A finding on the toy suite is checked like the papers' ones: verdict and interval.
+    toy = Finding("BC beats random", "a test", "toy", "bc", "random", "greater", "-")
+    page = findings_page(coll, {}, (toy,))
+    (row,) = _rows(page, "findings")
+    c = compare(coll.suite_scores("toy", "bc"), coll.suite_scores("toy", "random"), "greater")
+    assert f'data-verdict="{c.verdict}"' in row
+    diff, low, high = (float(v) for v in re.search(
+        r'data-value="([^"]+)" data-low="([^"]+)" data-high="([^"]+)"', row).groups())
+    assert (diff, low, high) == (c.diff, c.low, c.high)
 
 
 def test_the_site_is_self_contained_reproducible_and_replaced_whole(site, results, tmp_path):
@@ -110,10 +147,20 @@ BOARD_ROWS = """Array.from(document.querySelectorAll("#board tbody tr")).map(r =
 def test_in_headless_chromium(site, server, tmp_path):
     _, coll = site
     with Browser(chromium_binary()) as browser:
-        for page in ("index.html", "smoke/tables.html", "smoke/toy.html"):
+        for page in ("index.html", "smoke/tables.html", "smoke/findings.html", "smoke/toy.html"):
             browser.goto(f"{server}/{page}")
             assert browser.errors() == [], page
         assert all(url.startswith(server) for url in browser.requests()), browser.requests()
+
+        browser.goto(f"{server}/smoke/findings.html")  # its tables sort too
+        agg = '#findings ~ table.aggregates[data-suite="toy"]'
+        iqm = (f'Array.from(document.querySelectorAll(\'{agg} tbody tr\')).map(r => '
+               'parseFloat(r.cells[2].dataset.value))')
+        browser.click(f'{agg} th:nth-child(3)')
+        assert browser.eval(iqm) == sorted(browser.eval(iqm), reverse=True)
+        browser.click('#findings th:nth-child(7)')  # the verdict column of every finding
+        assert browser.errors() == []
+        browser.goto(f"{server}/smoke/toy.html")
 
         rows = browser.eval(BOARD_ROWS)
         assert [r["method"] for r in rows] == ["bc", "random", OUTSIDE]
