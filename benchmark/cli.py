@@ -318,6 +318,37 @@ SiteOption = Annotated[Path | None, typer.Option(
                   "or ./rewardless/site.")]
 
 
+@app.command("filmstrip")
+def filmstrip_command(
+    method: Annotated[str, typer.Option(help="Method (registry name or module:factory).")],
+    suite: Annotated[str, typer.Option(help="Suite.")] = "multimodal",
+    profile: Annotated[str, typer.Option(help="Profile of the run.")] = "cpu",
+    seed: Annotated[int, typer.Option(help="Training seed of the run.")] = 0,
+    tasks: Annotated[str | None, typer.Option(help="Comma-separated tasks (default all).")] = None,
+    frames: Annotated[int, typer.Option(help="Frames per episode strip.")] = 8,
+    png: Annotated[Path | None, typer.Option(
+        help="Output PNG; default: beside the profile's tables, "
+             "filmstrip_<suite>_<method>_seed<seed>.png.")] = None,
+    results: Annotated[Path | None, typer.Option(help="Results root of the run.")] = None,
+    runs: Annotated[Path | None, typer.Option(
+        help="Runs root holding its final agent (default $REWARDLESS_RUNS or runs/).")] = None,
+) -> None:
+    """Strips of frames of a finished run's best and worst evaluation episode, per task (PNG)."""
+    from benchmark import paths
+    from benchmark.agent import load_method
+    from benchmark.filmstrip import filmstrip
+
+    try:
+        name = load_method(method).name
+        target = png or (paths.tables_root() / profile /
+                         f"filmstrip_{suite}_{name}_seed{seed}.png")
+        written = filmstrip(profile, suite, method, seed, target,
+                            tasks.split(",") if tasks else None, frames, results, runs)
+        console.print(f"filmstrip written to {written}")
+    except (RewardlessError, ValueError) as exc:
+        _fail(exc)
+
+
 def _build_site(results: Path | None, submissions: Path | None, out: Path | None) -> int:
     """Build the site; report where; 1 when some result files were left out, else 0."""
     from benchmark import paths

@@ -54,10 +54,25 @@ class EpisodeOutcome:
     first_success: int | None
 
 
-def make_env(protocol: Protocol, task: str | None = None) -> gym.Env:
-    """The protocol's evaluation env (one per run: MuJoCo model compilation is slow)."""
+#: Called after the reset and after every step of an evaluation episode, with (task, reset seed,
+#: step index, env): how `benchmark.filmstrip` films episodes without a second rollout loop.
+Observer = Callable[[str, int, int, gym.Env], None]
+
+
+def make_env(protocol: Protocol, task: str | None = None,
+             render_mode: str | None = None) -> gym.Env:
+    """The protocol's evaluation env (one per run: MuJoCo model compilation is slow).
+
+    Args:
+        protocol: The protocol.
+        task: The task it starts on (default the protocol's first).
+        render_mode: ``"rgb_array"`` to film it (`benchmark.filmstrip`); observations are the
+            protocol's either way.
+    """
     envs.get(protocol.domain)  # the domain is registered, and with it its gymnasium id
-    env = gym.make(protocol.env_id, task=task or protocol.tasks[0], images=protocol.images)
+    kwargs = {} if render_mode is None else {"render_mode": render_mode}
+    env = gym.make(protocol.env_id, task=task or protocol.tasks[0], images=protocol.images,
+                   **kwargs)
     return sim.guard(env)
 
 
@@ -67,6 +82,7 @@ def evaluate(
     task: str,
     reset_seeds: Sequence[int],
     success_metric: str = ANY_STEP,
+    observe: Observer | None = None,
 ) -> list[EpisodeOutcome]:
     """Roll out `policy` on `task` once per reset seed.
 
@@ -76,6 +92,8 @@ def evaluate(
         task: Task name.
         reset_seeds: One episode per seed, in order (the protocol's `eval_seeds`).
         success_metric: Only `ANY_STEP` is defined.
+        observe: Called after the reset (step 0) and after every step (step t); it must not
+            touch the env's state (it may render it).
 
     Returns:
         One `EpisodeOutcome` per seed.
@@ -87,6 +105,8 @@ def evaluate(
         for seed in reset_seeds:
             obs, _ = env.reset(seed=int(seed), options={"task": task})
             first, t = None, 0
+            if observe is not None:
+                observe(task, int(seed), 0, env)
             for t in range(1, MAX_EPISODE_STEPS + 1):
                 action = checked_action(policy(obs, task), env.action_space)
                 if action is None:
@@ -96,6 +116,8 @@ def evaluate(
                     first, t = None, t - 1
                     break
                 obs, _, terminated, truncated, info = env.step(action)
+                if observe is not None:
+                    observe(task, int(seed), t, env)
                 if info.get("unstable"):
                     warnings.warn(f"task {task}, reset seed {seed}, step {t - 1}: the simulation "
                                   "went unstable; the episode ends as a failure",

@@ -15,7 +15,8 @@ import os
 import random
 import sys
 import time
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -108,25 +109,45 @@ def _seed_all(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, 0x5EED]))
 
 
-def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
-        threads: int | None = None) -> Path:
-    """Train and evaluate one run, resuming from its checkpoint if one exists.
+#: Folder under the runs root that keeps every finished run's final agent (`final_agent_path`).
+FINAL = "final"
 
-    Args:
-        spec: The run.
-        results_root: Root of ``<profile>/<suite>/<method>/...`` result files.
-        work_root: Root of resumable checkpoints (default `benchmark.paths.runs_root`).
-        threads: torch intra-op threads for this run (None: leave torch's setting).
 
-    Returns:
-        The path of the written result file.
+def final_agent_path(spec: RunSpec, work_root: Path | None = None) -> Path:
+    """Where a finished run keeps its final agent (weights at the last checkpoint).
+
+    A shared training (``covers``) keeps one agent per seed whatever tasks it covered: its
+    training does not depend on them.
     """
-    keep_freed_memory()  # large activation buffers are reused, not faulted in every update
-    if threads is not None:
-        torch.set_num_threads(threads)
-    work_root = paths.runs_root(work_root)
-    out_path = spec.result_path(results_root)
-    ckpt_path = spec.result_path(work_root).with_suffix(".pt")
+    own = replace(spec, task=None, covers=()) if spec.covers else spec
+    return own.result_path(paths.runs_root(work_root) / FINAL).with_suffix(".pt")
+
+
+@dataclass
+class Setup:
+    """What a run trains and evaluates with (`setup`).
+
+    Attributes:
+        protocol: The run's protocol.
+        method: The method.
+        config: Its config at this suite and profile.
+        refs: The datasets it reads, as results record them.
+        env: The evaluation env.
+        tasks: The tasks it is evaluated on.
+        fresh: A new (generator, agent) pair, seeded by the run's seed.
+    """
+
+    protocol: Protocol
+    method: Method
+    config: Any
+    refs: list
+    env: Any
+    tasks: list[str]
+    fresh: Callable[[], tuple[np.random.Generator, Any]]
+
+
+def setup(spec: RunSpec, render_mode: str | None = None) -> Setup:
+    """Load the run's data and env and say how to build its agent (`run`, `benchmark.filmstrip`)."""
     protocol = protocol_mod.get(spec.suite, spec.profile)
     method = load_method(spec.target)
     config = run_config(method, spec.suite, spec.profile)
@@ -134,7 +155,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     # the method is task-agnostic, and its one agent is evaluated on every covered task.
     agent_task = None if spec.covers else spec.task
     data, examples, refs = load_data(method, protocol, agent_task)
-    env = make_env(protocol, spec.task)
+    env = make_env(protocol, spec.task, render_mode)
     tasks = list(spec.covers) or (list(protocol.tasks) if protocol.multitask else [spec.task])
 
     def fresh() -> tuple[np.random.Generator, Any]:
@@ -145,6 +166,32 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
             observation_space=env.observation_space, action_space=env.action_space,
             data=data, success_examples=examples, seed=spec.seed,
         ))
+
+    return Setup(protocol, method, config, refs, env, tasks, fresh)
+
+
+def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
+        threads: int | None = None) -> Path:
+    """Train and evaluate one run, resuming from its checkpoint if one exists.
+
+    Args:
+        spec: The run.
+        results_root: Root of ``<profile>/<suite>/<method>/...`` result files.
+        work_root: Root of resumable checkpoints (default `benchmark.paths.runs_root`); the
+            final agent of a finished run stays under its ``final/`` (`final_agent_path`).
+        threads: torch intra-op threads for this run (None: leave torch's setting).
+
+    Returns:
+        The path of the written result file.
+    """
+    keep_freed_memory()  # large activation buffers are reused, not faulted in every update
+    if threads is not None:
+        torch.set_num_threads(threads)
+    out_path = spec.result_path(results_root)
+    ckpt_path = spec.result_path(paths.runs_root(work_root)).with_suffix(".pt")
+    s = setup(spec)
+    protocol, method, config, refs, env, tasks, fresh = (
+        s.protocol, s.method, s.config, s.refs, s.env, s.tasks, s.fresh)
 
     rng, agent = fresh()
     step, records, elapsed = 0, [], 0.0
@@ -215,5 +262,8 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         if path.exists():  # a rerun keeps what it replaces (the CLI refuses without --force)
             move_to_history(path, results_root, "replaced by a rerun")
         write_result(result, path)
+    _save_checkpoint(final_agent_path(spec, work_root), {
+        "run": spec.key, "protocol_hash": protocol.hash, "config_hash": config_hash(config),
+        "covers": list(spec.covers), "step": step, "agent": agent.state_dict()})
     ckpt_path.unlink(missing_ok=True)
     return out_path
