@@ -86,14 +86,23 @@ def _label(text: list[str], height: int) -> np.ndarray:
     return panel
 
 
-def compose(rows: list[tuple[list[str], list[np.ndarray]]], title: str) -> np.ndarray:
-    """One RGB image: a title line, then per row a label panel and its frames."""
-    width = LABEL_WIDTH + CELL * max(len(frames) for _, frames in rows)
+def _cell(frame: np.ndarray, step: int) -> np.ndarray:
+    """A frame upscaled to `CELL` with its step number in the corner."""
+    cell = np.ascontiguousarray(cv2.resize(frame, (CELL, CELL), interpolation=cv2.INTER_NEAREST))
+    for colour, width in (((0, 0, 0), 3), ((255, 255, 255), 1)):  # outlined, legible anywhere
+        cv2.putText(cell, f"t={step}", (4, CELL - 6), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour,
+                    width, cv2.LINE_AA)
+    return cell
+
+
+def compose(rows: list[tuple[list[str], list[np.ndarray], list[int]]], title: str) -> np.ndarray:
+    """One RGB image: a title line, then per row a label panel and its frames (with steps)."""
+    width = LABEL_WIDTH + CELL * max(len(frames) for _, frames, _ in rows)
     out = [np.full((36, width, 3), 255, np.uint8)]
     cv2.putText(out[0], title, (8, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1,
                 cv2.LINE_AA)
-    for text, frames in rows:
-        cells = [cv2.resize(f, (CELL, CELL), interpolation=cv2.INTER_NEAREST) for f in frames]
+    for text, frames, steps in rows:
+        cells = [_cell(f, s) for f, s in zip(frames, steps, strict=True)]
         line = np.concatenate([_label(text, CELL), *cells], axis=1)
         out.append(np.pad(line, ((0, 2), (0, width - line.shape[1]), (0, 0)),
                           constant_values=255))
@@ -182,9 +191,8 @@ def filmstrip(profile: str, suite: str, method: str, seed: int, out: Path,
             end = (f"success at step {o.first_success}" if o.success
                    else f"no success in {o.length} steps")
             rows.append(([f"{task}: {kind}", f"reset seed {o.reset_seed}", end,
-                          f"task: {wins}/{len(episodes)} successes",
-                          f"frames at steps {idx[0]}..{idx[-1]}"],
-                         [ep.frames[i] for i in idx]))
+                          f"task: {wins}/{len(episodes)} successes"],
+                         [ep.frames[i] for i in idx], idx))
     title = (f"{method} on {suite}, profile {profile}, seed {seed}: final agent, "
              "the protocol's evaluation episodes")
     image = compose(rows, title)
