@@ -318,6 +318,8 @@ def config_hash(config: Any) -> str:
 #: hash as it must.
 IMPLIED_FIELDS: dict[str, Any] = {
     "encoder": "identity",  # the observation encoder slot; every learner flattened states before
+    "reward_shift": 0.0,  # CQL's reward transform (AntMaze); rewards were used as given before
+    "reward_scale": 1.0,
 }
 
 

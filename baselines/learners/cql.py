@@ -14,6 +14,8 @@ SAC (Haarnoja et al. 2018) with a tanh-Gaussian actor and two critics. Per criti
 rewards Sec. 4.2: "applied to both critic and actor training"); without them w = 1. Weighted terms
 are averaged over the batch (sum w l / N), so a weight of 0 removes a sample and weights of 1 are
 plain CQL. Tasks are told apart by the observation (one-hot in obs): only obs/act dims matter here.
+The reward r of TD_e is the batch's reward after ``(r - reward_shift) * reward_scale`` (identity by
+default; the CQL repo's AntMaze runs use (r - 0.5) * 4, baselines/configs/antmaze-*.toml).
 
 The construction CQL shares with RCE (`baselines.learners.rce`) is `ActorCritic`: the encoder slot
 (``encoder``, `baselines.components.encoders`; ``identity`` for state, ``conv`` for images, trained
@@ -102,6 +104,12 @@ class Config:
     """Automatic entropy tuning (App. B.2: False)."""
     target_entropy: float | None = None
     """Target entropy for ``auto_entropy``; None means -|A| (SAC, CQL repo default)."""
+    reward_shift: float = 0.0
+    """Subtracted from every training reward before `reward_scale` multiplies it: the critic's
+    reward is ``(r - reward_shift) * reward_scale`` (CQL repo AntMaze: ``(r - 0.5) * 4``; 0 and 1
+    leave rewards as the reward source gives them)."""
+    reward_scale: float = 1.0
+    """Multiplies the shifted training reward (see `reward_shift`)."""
     bc_steps: int = 0
     """Initial updates whose actor loss is behaviour cloning (CQL repo ``policy_eval_start``; 0 in
     App. B.2, 40k on AntMaze per the CQL repo)."""
@@ -597,9 +605,11 @@ class CQL(ActorCritic):
         bc = obs.new_tensor(float(self.steps < self.config.bc_steps))
         with torch.no_grad():  # s' feeds only targets and sampled actions: no encoder gradient
             next_obs = self.encode(batch["next_observations"], augment=True)
-        return self.step(obs, batch["actions"], batch["rewards"].reshape(b).to(obs.dtype),
-                         next_obs, batch["terminated"].reshape(b).to(obs.dtype), weights, noise,
-                         bc)
+        rewards = batch["rewards"].reshape(b).to(obs.dtype)
+        if self.config.reward_shift != 0.0 or self.config.reward_scale != 1.0:
+            rewards = (rewards - self.config.reward_shift) * self.config.reward_scale
+        return self.step(obs, batch["actions"], rewards, next_obs,
+                         batch["terminated"].reshape(b).to(obs.dtype), weights, noise, bc)
 
     # -------------------------------------------------------------------------------- state
 
