@@ -209,3 +209,26 @@ def test_auto_matmul_dtype_follows_the_hardware_and_is_reported(monkeypatch):
         assert learner.update(batch)["critic/bf16"] == float(want == torch.bfloat16)
     with pytest.raises(ValueError, match="critic_matmul_dtype 'fp8'"):
         CQL(6, 2, Config(critic_matmul_dtype="fp8"))
+
+
+def test_the_reward_transform_is_cqls_antmaze_reward_and_off_by_default():
+    """``(r - reward_shift) * reward_scale`` trains exactly as rewards transformed beforehand."""
+    shifted = CQL(OBS, ACT, replace(SMALL, reward_shift=0.5, reward_scale=4.0), seed=4)
+    plain = CQL(OBS, ACT, SMALL, seed=4)
+    for i in range(5):
+        batch = _batch(i)
+        info = shifted.update(batch)
+        want = plain.update({**batch, "rewards": (batch["rewards"] - 0.5) * 4.0})
+        assert info == want
+    pa, pb = (torch.cat([p.flatten() for p in x.critic.parameters()]) for x in (shifted, plain))
+    assert torch.equal(pa, pb)
+    untouched = CQL(OBS, ACT, SMALL, seed=4)
+    assert untouched.update(_batch(0)) != CQL(OBS, ACT, replace(
+        SMALL, reward_shift=0.5, reward_scale=4.0), seed=4).update(_batch(0))
+
+
+def test_the_reward_transform_keeps_earlier_config_hashes():
+    from benchmark.agent import config_hash
+
+    assert config_hash(SMALL) == config_hash(replace(SMALL, reward_shift=0.0, reward_scale=1.0))
+    assert config_hash(SMALL) != config_hash(replace(SMALL, reward_scale=4.0))
