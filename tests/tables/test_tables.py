@@ -45,7 +45,7 @@ def test_cells_that_cannot_be_filled_say_why(toy_results, tmp_path):
     if "ceborl" not in methods():
         assert f"{NOT_IMPLEMENTED} (0.63)" in eb
     ds1 = (tmp_path / "smoke" / "ds_table1.md").read_text()
-    assert "suite not yet implemented (31.5 ± 3.0)" in ds1
+    assert f"{NOT_RUN} (31.5 ± 3.0)" in ds1  # antmaze-medium: a suite now, without smoke results
     assert "dataset not public (75.0 ± 3.3)" in (tmp_path / "smoke" / "ds_table2.md").read_text()
     tex = (tmp_path / "smoke" / "ds_table1.tex").read_text()
     assert r"\begin{tabular}" in tex and r"$\pm$" in tex
