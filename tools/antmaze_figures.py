@@ -73,7 +73,7 @@ def heat_map(grid: np.ndarray, maze, title: str, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(maze.cols * 0.55 + 1.5, maze.rows * 0.55))
     ax.imshow(walls, cmap="Greys", vmin=0, vmax=2.5)
     image = ax.imshow(shown, cmap="viridis")
-    for task, (row, col) in maze.goal_cells.items():
+    for row, col in maze.goal_cells.values():
         ax.text(col, row, "G", ha="center", va="center", color="red", fontsize=9)
     ax.text(maze.start[1], maze.start[0], "S", ha="center", va="center", color="white")
     ax.set_title(title, fontsize=8)

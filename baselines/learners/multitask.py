@@ -6,7 +6,9 @@ One task-conditioned CQL learner (obs carries the task's one-hot) is trained for
 once. Each batch is task-balanced: K equal blocks of ``batch_size // K`` rows, block i being the
 rows trained for task i; a block holds ``(1 - shared_fraction)`` rows of D_i (own) first, then rows
 drawn uniformly from every other task's data D_{j != i} (shared), whose observation and next
-observation are relabeled to task i with `benchmark.tasks.condition_on_task`. Equal blocks keep the
+observation are relabeled to task i with `benchmark.tasks.condition_on_task` (and lose their
+termination, which belongs to task j: an AntMaze row that reached task j's goal ends task j's
+episode, not task i's, so as task i's row it bootstraps). Equal blocks keep the
 2K-transition demo tasks from drowning in the 152K-transition ones; equal own/shared halves follow
 CDS's practice of sampling D_i and D_{j->i} in equal amounts (our reading; the text gives no
 ratio). The reward source gives each row its reward for its target task, the sharing rule its
@@ -166,8 +168,9 @@ class TaskBalancedSampler:
         """A relabeled batch.
 
         Keys: ``rows, target, own, observations, next_observations, actions, terminated``
-        (float32) and ``task_ids`` (of origin). The view's labels are left out: the training
-        reward is the reward source's.
+        (float32; a shared row's is 0: its source task's termination is not its target's) and
+        ``task_ids`` (of origin). The view's labels are left out: the training reward is the
+        reward source's.
         """
         rows = self.rows(rng)
         batch = gather_transitions(self.data, rows, images=self.images)
@@ -176,9 +179,11 @@ class TaskBalancedSampler:
         if self.relabel is not None:
             batch["observations"] = self.relabel(batch["observations"], self.target)
             batch["next_observations"] = self.relabel(batch["next_observations"], self.target)
-        batch["terminated"] = batch["terminated"].astype(np.float32)
-        return {"rows": rows, "target": self.target, "own": batch["task_ids"] == self.target,
-                **batch}
+        own = batch["task_ids"] == self.target
+        # A termination belongs to the task the row was collected for (AntMaze: its goal reached);
+        # relabeled to another task the same step ends nothing, so shared rows bootstrap.
+        batch["terminated"] = (batch["terminated"] & own).astype(np.float32)
+        return {"rows": rows, "target": self.target, "own": own, **batch}
 
 
 class MultiTaskCQL:

@@ -115,6 +115,16 @@ def test_sampler_blocks_are_balanced_relabeled_and_own_first():
     assert set(np.unique(rows[:, 1, 10:])) == set(np.flatnonzero(data.task_ids != 1))
 
 
+def test_a_shared_row_does_not_carry_its_source_tasks_termination():
+    """AntMaze: a row that ended task j's episode (its goal) ends nothing as task i's row."""
+    data = dataclasses.replace(_data(), terminated=np.ones(87, bool))
+    for fraction in (0.5, None):  # task-blocked sharing, and the pooled rule
+        b = TaskBalancedSampler(data, range(3), 60, fraction, RELABEL).sample(
+            np.random.default_rng(2))
+        assert b["own"].any() and not b["own"].all()
+        np.testing.assert_array_equal(b["terminated"], b["own"].astype(np.float32))
+
+
 def test_no_sharing_sampler_has_only_own_rows():
     s = TaskBalancedSampler(_data(), range(3), 30, 0.0, RELABEL)
     assert s.sample(np.random.default_rng(1))["own"].all()

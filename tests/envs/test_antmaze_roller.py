@@ -1,4 +1,4 @@
-"""The AntMaze roller: D4RL-style behaviours, seeding, the pluggable reacher, the missing artifact."""
+"""The AntMaze roller: D4RL-style behaviours, seeding, the pluggable reacher, a missing one."""
 
 import numpy as np
 import pytest
