@@ -5,7 +5,7 @@ WORKERS ?= 2
 export MUJOCO_GL ?= egl
 
 .PHONY: install test regression regression-update lint bench data tables site reproduce-tables \
-	wheel-check clean ant-reacher
+	wheel-check clean ant-reacher antmaze-data
 
 install:  ## create .venv with the pinned versions behind every published number
 	test -x $(PY) || python3.11 -m venv .venv || python3 -m venv .venv
@@ -36,6 +36,11 @@ data:  ## generate (or download) and verify the door/drawer datasets
 
 ant-reacher:  ## train (or resume) the AntMaze goal reacher and publish it into datasets/antmaze/ant-goal-reacher-v1/ (hours on CPU)
 	$(PY) tools/train_ant_reacher.py antmaze/ant-goal-reacher-v1
+
+antmaze-data:  ## generate the AntMaze datasets (needs `make ant-reacher` first) and print their card figures (~25 min per 1M transitions per worker)
+	$(PY) -m benchmark.cli datasets get antmaze/medium-v1 antmaze/large-v1 antmaze/medium-tiny-v1 antmaze/large-tiny-v1 --workers $(WORKERS)
+	$(PY) tools/antmaze_figures.py antmaze/medium-v1 --goal-episodes 20
+	$(PY) tools/antmaze_figures.py antmaze/large-v1 --goal-episodes 20
 
 tables:  ## render every table from existing results only (seconds)
 	$(PY) -m benchmark.cli tables --profile $(PROFILE)

@@ -1,12 +1,19 @@
 """The data-sharing family runs on the AntMaze suites unchanged: smoke runs through the runner."""
 
+import functools
+
+import numpy as np
 import pytest
+import torch
 
 from benchmark import protocol
-from benchmark.agent import load_method, run_config
+from benchmark.agent import AgentSpec, load_method, run_config
+from benchmark.data import get
+from benchmark.evaluate import make_env
 from benchmark.results import check, load_result
 from benchmark.runner import plan
-from benchmark.runner.loop import run
+from benchmark.runner.loop import load_data, run
+from benchmark.tasks import task_of
 
 
 @pytest.mark.parametrize("method", ["no-sharing", "uds"])
@@ -37,3 +44,37 @@ def test_the_suites_cql_settings_are_cqls_antmaze_settings(suite, profile):
     assert (config.cql.reward_shift, config.cql.reward_scale, config.cql.bc_steps) == (
         0.5, 4.0, 40_000)
     assert protocol.get(suite, profile).train_steps > config.cql.bc_steps
+
+
+FAMILY = ("no-sharing", "sharing-all", "cds", "uds", "cuds", "reward-predictor", "vice", "rce")
+
+
+@functools.cache
+def _medium(view):
+    p = protocol.get("antmaze-medium", "smoke")
+    get(p.dataset_id)  # a fresh cache regenerates the tiny dataset (seconds)
+    method = next(load_method(n) for n in FAMILY if load_method(n).data.view == view)
+    env = make_env(p)
+    spaces = env.observation_space, env.action_space
+    env.close()
+    return load_data(method, p, None)[0], spaces
+
+
+@pytest.mark.parametrize("name", FAMILY)
+def test_every_data_sharing_method_trains_on_the_tiny_data_unchanged(name):
+    """The suite's smoke config, a few updates of every method of door/drawer's family."""
+    torch.manual_seed(0)
+    method = load_method(name)
+    data, (obs_space, act_space) = _medium(method.data.view)
+    p = protocol.get("antmaze-medium", "smoke")
+    spec = AgentSpec(p.suite, p.tasks, None, obs_space, act_space, data, None, 0)
+    agent = method(run_config(method, p.suite, p.profile), spec)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        batch = agent.sample(rng)
+        info = agent.update(batch)
+        assert all(np.isfinite(v) for v in info.values()), info
+    np.testing.assert_array_equal(task_of(p.domain, batch["observations"][: len(
+        batch["target"])]), batch["target"])
+    for task in p.tasks:
+        assert act_space.contains(agent.act(obs_space.sample(), task))
