@@ -16,13 +16,15 @@ from benchmark.runner.loop import load_data, run
 from benchmark.tasks import task_of
 
 
-@pytest.mark.parametrize("method", ["no-sharing", "uds"])
-def test_a_smoke_run_on_the_tiny_medium_data_gives_a_valid_result(method, tmp_path):
-    (spec,) = plan("smoke", ["antmaze-medium"], [method], seeds=[0])
+@pytest.mark.slow
+@pytest.mark.parametrize(("suite", "method"), [
+    ("antmaze-medium", "no-sharing"), ("antmaze-medium", "uds"), ("antmaze-large", "cds")])
+def test_a_smoke_run_on_the_tiny_data_gives_a_valid_result(suite, method, tmp_path):
+    (spec,) = plan("smoke", [suite], [method], seeds=[0])
     path = run(spec, tmp_path / "results", tmp_path / "work", threads=1)
     result = load_result(path)
     assert check(result, path) == []
-    p = protocol.get("antmaze-medium", "smoke")
+    p = protocol.get(suite, "smoke")
     assert [c.step for c in result.checkpoints] == list(p.checkpoint_steps)
     final = result.checkpoints[-1]
     assert {e.task for e in final.evals} == set(p.tasks)
