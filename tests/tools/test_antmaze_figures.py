@@ -1,0 +1,58 @@
+"""tools/antmaze_figures.py: the card figures of an AntMaze dataset, from the data."""
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmark.data import generate, load, views
+from benchmark.envs.antmaze.maze import MEDIUM
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = "antmaze/medium-tiny-v1"
+
+
+@pytest.fixture(scope="module")
+def tool():
+    path = ROOT / "tools" / "antmaze_figures.py"
+    spec = importlib.util.spec_from_file_location("antmaze_figures", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    yield module
+    sys.modules.pop(spec.name, None)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("data")
+    generate(TINY, out=root)
+    return load(TINY, views.oracle(), root=root)
+
+
+def test_coverage_counts_every_transition_in_a_free_cell(tool, data, tmp_path):
+    grid = tool.coverage(data, MEDIUM)
+    assert grid.sum() == len(data)
+    walls = np.array(MEDIUM.layout, bool)
+    assert grid[walls].sum() == 0
+    # the start of every episode is counted in its cell
+    first = data.observations[np.r_[0, np.flatnonzero(np.diff(data.episode_ids)) + 1], :2]
+    for xy in first:
+        assert grid[MEDIUM.free_cell_of(xy)] > 0
+    tool.heat_map(grid, MEDIUM, "test", tmp_path / "coverage.png")
+    assert (tmp_path / "coverage.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_reward_counts_split_own_and_shared_rows(tool, data):
+    rows = tool.reward_counts(data)
+    assert len(rows) == 2 + len(data.tasks)
+    for t, row in enumerate(rows[2:]):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        own = data.task_ids == t
+        hits = data.rewards[:, t] == 1
+        assert cells[0] == data.tasks[t]
+        assert int(cells[3]) == int(data.terminated[own].sum())
+        assert (int(cells[5]), int(cells[6])) == ((hits & own).sum(), (hits & ~own).sum())
+        assert int(cells[5]) + int(cells[6]) == int(data.rewards[:, t].sum())
