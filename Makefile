@@ -13,7 +13,7 @@ install:  ## create .venv with the pinned versions behind every published number
 	$(PY) -m pip install -q -c constraints.txt -e '.[dev]'
 
 test:  ## the test suite, without the regression check's mutation test (make regression runs it)
-	$(PY) -m pytest -q -x --timeout=900 -m "not regression"
+	$(PY) -m pytest -q -x --timeout=900 --durations=25 -m "not regression"
 
 regression:  ## retrain every reference baseline (toy suite, ci profile) against the committed bands, then show the check catches injected bugs
 	$(PY) -m benchmark.cli regression check --workers $(WORKERS)
