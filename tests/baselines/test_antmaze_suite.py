@@ -16,6 +16,13 @@ from benchmark.runner.loop import load_data, run
 from benchmark.tasks import task_of
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _tiny_data():
+    """Both suites' tiny datasets in the cache: a fresh one regenerates them (seconds)."""
+    for suite in ("antmaze-medium", "antmaze-large"):
+        get(protocol.get(suite, "smoke").dataset_id)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("suite", "method"), [
     ("antmaze-medium", "no-sharing"), ("antmaze-medium", "uds"), ("antmaze-large", "cds")])

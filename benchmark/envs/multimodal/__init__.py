@@ -8,8 +8,10 @@ separate dataset.
 Protocol numbers of the suite (`benchmark.protocol` has the rules every suite shares):
     ``paper``: example-based paper, Sec. 5 and Table 1 caption: 500k gradient steps, a checkpoint
         every 5k, score = success over the final 5 checkpoints x 3 seeds x 10 episodes.
-    ``cpu``: state observations, 10k steps, checkpoint every 1k, final 3 scored; 5 methods x 5
-        tasks x 3 seeds = 75 runs.
+    ``cpu``: state observations, 10k steps (provisional: the length is to be chosen from
+        measured curves), checkpoint every 1k, the final 5 scored as the paper does; 5 methods x
+        5 tasks x 3 seeds = 75 results, 63 trainings (BC trains once per seed). Networks and
+        sample counts shrunk in baselines/configs/multimodal-cpu.toml (measured there).
     ``smoke``: 200 steps on the tiny datasets; plumbing only.
 """
 
@@ -34,7 +36,7 @@ SUITE = Suite(
             images=True, train_steps=500_000, checkpoint_every=5_000, scored_checkpoints=5,
             eval_episodes=10, seeds=(0, 1, 2), source=_EXAMPLE_BASED),
         "cpu": Settings(
-            images=False, train_steps=10_000, checkpoint_every=1_000, scored_checkpoints=3,
+            images=False, train_steps=10_000, checkpoint_every=1_000, scored_checkpoints=5,
             eval_episodes=10, seeds=(0, 1, 2),
             source=_EXAMPLE_BASED + "; steps reduced (cpu profile)"),
         "smoke": Settings(
