@@ -59,6 +59,7 @@ from torch import Tensor, nn
 
 from baselines.components.encoders import as_tensors, make_encoder, one_observation
 from baselines.components.networks import MLP
+from benchmark.agent import canonical_config
 
 
 @dataclass(frozen=True)
@@ -415,7 +416,9 @@ class ActorCritic(abc.ABC):
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what ``state_dict`` returned (the config must match)."""
         saved, mine = _as_tuples(state["config"]), asdict(self.config)
-        if saved != mine:
+        # A field added since the state was saved matches at its implied value (the value every
+        # learner had before it existed), so an interrupted run resumes across such a change.
+        if canonical_config(saved) != canonical_config(mine):
             raise ValueError(f"config mismatch: saved {saved}, learner {mine}")
         self.encoder.load_state_dict(state["encoder"])
         self.critic.load_state_dict(state["critic"])

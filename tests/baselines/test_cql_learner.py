@@ -152,6 +152,22 @@ def test_state_dict_round_trip(tmp_path):
         CQL(OBS, ACT, replace(SMALL, cql_alpha=5.0)).load_state_dict(a.state_dict())
 
 
+def test_a_state_saved_before_a_field_existed_still_loads():
+    # An interrupted run's checkpoint from before reward_shift / reward_scale (IMPLIED_FIELDS,
+    # benchmark.agent) resumes in a learner that has them at their implied values, not elsewhere.
+    a = CQL(OBS, ACT, SMALL)
+    a.update(_batch())
+    state = a.state_dict()
+    for key in ("reward_shift", "reward_scale", "encoder"):
+        del state["config"][key]
+    b = CQL(OBS, ACT, SMALL)
+    b.load_state_dict(state)
+    assert all(torch.equal(x, y) for x, y in zip(a.actor.parameters(), b.actor.parameters(),
+                                                   strict=True))
+    with pytest.raises(ValueError, match="config mismatch"):
+        CQL(OBS, ACT, replace(SMALL, reward_scale=4.0)).load_state_dict(state)
+
+
 def test_bfloat16_matmuls_stay_close_to_float32():
     a = CQL(OBS, ACT, SMALL, seed=0)
     b = CQL(OBS, ACT, replace(SMALL, critic_matmul_dtype="bfloat16"), seed=0)
