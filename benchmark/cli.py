@@ -331,7 +331,8 @@ def filmstrip_command(
              "filmstrip_<suite>_<method>_seed<seed>.png.")] = None,
     results: Annotated[Path | None, typer.Option(help="Results root of the run.")] = None,
     runs: Annotated[Path | None, typer.Option(
-        help="Runs root holding its final agent (default $REWARDLESS_RUNS or runs/).")] = None,
+        help="Checkpoints root holding its final agent under final/ (default "
+             "$REWARDLESS_RUNS, runs/checkpoints in a checkout).")] = None,
 ) -> None:
     """Strips of frames of a finished run's best and worst evaluation episode, per task (PNG)."""
     from benchmark import paths
