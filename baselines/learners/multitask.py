@@ -8,7 +8,8 @@ rows trained for task i; a block holds ``(1 - shared_fraction)`` rows of D_i (ow
 drawn uniformly from every other task's data D_{j != i} (shared), whose observation and next
 observation are relabeled to task i with `benchmark.tasks.condition_on_task` (and lose their
 termination, which belongs to task j: an AntMaze row that reached task j's goal ends task j's
-episode, not task i's, so as task i's row it bootstraps). Equal blocks keep the
+episode, not task i's, so as task i's row it bootstraps - unless its reward for task i is 1,
+which in data whose episodes end at success ends task i's episode too, `MultiTaskCQL.sample`). Equal blocks keep the
 2K-transition demo tasks from drowning in the 152K-transition ones; equal own/shared halves follow
 CDS's practice of sampling D_i and D_{j->i} in equal amounts (our reading; the text gives no
 ratio). The reward source gives each row its reward for its target task, the sharing rule its
@@ -186,6 +187,20 @@ class TaskBalancedSampler:
         return {"rows": rows, "target": self.target, "own": own, **batch}
 
 
+def success_terminates(data: Any) -> bool:
+    """Whether the data's episodes end at success (AntMaze; not door/drawer's 200-step ones).
+
+    True when some row is terminated and every terminated row has its own task's reward 1.
+    """
+    ended = np.asarray(data.terminated, bool)
+    if not ended.any() or getattr(data, "rewards", None) is None:
+        return False
+    rewards = np.asarray(data.rewards)
+    own = (rewards[np.arange(len(rewards)), np.asarray(data.task_ids)] if rewards.ndim == 2
+           else rewards)
+    return bool(np.all(own[ended] >= 1.0))
+
+
 class MultiTaskCQL:
     """One task-conditioned CQL agent for every task of a multi-task suite (or one task).
 
@@ -212,12 +227,22 @@ class MultiTaskCQL:
                                            batch_size, sharing.shared_fraction, self.relabel,
                                            images=spec.images)
         reward_source.setup(data, self.relabel, spec.seed)
+        self.success_terminates = success_terminates(data)
 
     def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """A task-balanced, relabeled batch with ``rewards`` from the reward source."""
+        """A task-balanced, relabeled batch with ``rewards`` from the reward source.
+
+        Where the data's episodes end at success (AntMaze: the paper terminates "upon seeing a
+        reward of 1"), a shared row whose reward for its target task is 1 ends that task's
+        episode too: it is terminated (the oracle rewards of Sharing All and CDS); a shared row
+        relabeled 0 (UDS) or with a classifier's reward below 1 bootstraps.
+        """
         batch = self.sampler.sample(rng)
         batch["actions"] = self.actions.to_unit(batch["actions"])
         batch["rewards"] = self.reward_source.rewards(batch).astype(np.float32)
+        if self.success_terminates:
+            batch["terminated"] = np.where(batch["own"], batch["terminated"],
+                                           batch["rewards"] >= 1.0).astype(np.float32)
         return batch
 
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:

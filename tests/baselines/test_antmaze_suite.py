@@ -87,3 +87,25 @@ def test_every_data_sharing_method_trains_on_the_tiny_data_unchanged(name):
         batch["target"])]), batch["target"])
     for task in p.tasks:
         assert act_space.contains(agent.act(obs_space.sample(), task))
+
+
+@pytest.mark.parametrize(("name", "shared_end"), [("sharing-all", True), ("uds", False)])
+def test_a_shared_row_that_reaches_the_target_goal_ends_its_episode(name, shared_end):
+    """AntMaze ends an episode at reward 1: a shared row rewarded 1 for its target task (the
+    oracle's Sharing All) is terminal there; UDS's shared rows, relabeled 0, bootstrap."""
+    method = load_method(name)
+    data, (obs_space, act_space) = _medium(method.data.view)
+    p = protocol.get("antmaze-medium", "smoke")
+    agent = method(run_config(method, p.suite, p.profile),
+                   AgentSpec(p.suite, p.tasks, None, obs_space, act_space, data, None, 0))
+    assert agent.success_terminates
+    rng = np.random.default_rng(0)
+    ended, rewarded = [], []
+    for _ in range(40):
+        batch = agent.sample(rng)
+        shared = ~batch["own"]
+        ended.append(batch["terminated"][shared])
+        rewarded.append(batch["rewards"][shared] >= 1.0)
+    ended, rewarded = np.concatenate(ended), np.concatenate(rewarded)
+    np.testing.assert_array_equal(ended, rewarded.astype(np.float32))
+    assert rewarded.any() == shared_end  # the tiny data put other tasks' goals in shared rows
