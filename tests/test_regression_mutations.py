@@ -69,7 +69,11 @@ MUTATIONS = {
     ], ["uds", "rce"]),
 }
 
-UNMUTATED = sorted({m for _, methods in MUTATIONS.values() for m in methods})
+#: The control: the harness itself (a copy of baselines/ first on PYTHONPATH) must pass on the
+#: unmutated code, or every mutation would "fail" for nothing. One method of each learner kind
+#: suffices: that the unmutated methods pass at seed 0 is what `make regression`'s check, run
+#: just before on the real code at the same seeds, shows for all of them.
+UNMUTATED = ["no-sharing", "rce"]
 
 
 def _check(tmp_path: Path, edits: list[tuple[str, str, str]], methods: list[str]) -> tuple[
