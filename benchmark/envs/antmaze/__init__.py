@@ -25,7 +25,9 @@ Protocol numbers of the suites (`benchmark.protocol` has the rules every suite s
         steps (the CQL AntMaze settings spend the first 40k on behaviour cloning), a checkpoint
         every 10k, the final 3 scored, 10 episodes per task, with
         baselines/configs/antmaze-*-cpu.toml.
-    ``smoke``: 200 steps on the tiny datasets; plumbing only.
+    ``smoke``: 200 steps on the tiny datasets, one checkpoint, one episode per task, one seed:
+        plumbing only, and cheap (an episode may last 1000 steps: the large maze's 7 tasks cost
+        7,000 simulator steps per evaluation), since `make reproduce-tables` retrains it.
 
 Datasets: ``antmaze/medium-v1`` and ``antmaze/large-v1`` (the D4RL-style data; generating them
 needs the trained reacher) and the tiny ``antmaze/medium-tiny-v1`` / ``antmaze/large-tiny-v1``
@@ -63,8 +65,8 @@ def _suite(maze: Maze) -> Suite:
                 eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5),
                 source=_DATA_SHARING + "; steps reduced (cpu), provisional (module)"),
             "smoke": Settings(
-                images=False, train_steps=200, checkpoint_every=100, scored_checkpoints=1,
-                eval_episodes=2, seeds=(0, 1), dataset_id=f"antmaze/{maze.name}-tiny-v1",
+                images=False, train_steps=200, checkpoint_every=200, scored_checkpoints=1,
+                eval_episodes=1, seeds=(0,), dataset_id=f"antmaze/{maze.name}-tiny-v1",
                 source="smoke (plumbing only)"),
         },
     )
