@@ -1,0 +1,105 @@
+"""A learning curve past a profile's length: train one run longer, evaluating as the protocol does.
+
+    python bench/diagnostics/curve.py --suite multimodal --profile cpu --method ceborl \\
+        --task door-open --seed 0 --steps 30000 --eval-every 1000
+        [--out docs/diagnostics/data/curve-multimodal-cpu-ceborl-door-open-seed0.jsonl]
+
+Issues 11 and 12 choose a profile's length "from measured curves": the shortest length at which
+the final checkpoints' scores are stable. A protocol fixes its length, so its results cannot
+show what comes after it; this trains the same run (`benchmark.runner.loop.setup`: the
+protocol's data, config, seeding and agent) for ``--steps`` updates, evaluates every
+``--eval-every`` with THE evaluation (the protocol's reset seeds and episode count), and appends
+one JSON line per evaluation (successes per task, the mean of the update's scalars since the last
+one, updates/s, the CPU). Its numbers are curves, not results: they never enter a table.
+Resumable: the agent and RNG states are saved beside the output at every evaluation
+(``<out>.pt``); a rerun continues, and a larger ``--steps`` extends a finished curve.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from benchmark.evaluate import evaluate_protocol  # noqa: E402
+from benchmark.processes import keep_freed_memory  # noqa: E402
+from benchmark.provenance import code_version, hardware  # noqa: E402
+from benchmark.runner.loop import setup  # noqa: E402
+from benchmark.runner.plan import plan, share_training  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--suite", required=True)
+    ap.add_argument("--profile", default="cpu")
+    ap.add_argument("--method", required=True)
+    ap.add_argument("--task", help="per-task suites: the task")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--steps", type=int, required=True)
+    ap.add_argument("--eval-every", type=int, required=True)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--out", type=Path)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    keep_freed_memory()
+    runs = share_training(plan(args.profile, [args.suite], [args.method], seeds=[args.seed],
+                               tasks=[args.task] if args.task else None))
+    (spec,) = [r for r in runs if r.task in (None, args.task) or args.task in r.covers]
+    out = args.out or (ROOT / "docs" / "diagnostics" / "data" / (
+        f"curve-{args.suite}-{args.profile}-{spec.method}"
+        f"{'-' + args.task if args.task else ''}-seed{args.seed}.jsonl"))
+    ckpt = out.with_suffix(".pt")
+    s = setup(spec)
+    rng, agent = s.fresh()
+    step, elapsed = 0, 0.0
+    if ckpt.exists():
+        state = torch.load(ckpt, weights_only=False)
+        agent.load_state_dict(state["agent"])
+        rng.bit_generator.state = state["np_rng"]
+        torch.set_rng_state(state["torch_rng"])
+        random.setstate(state["py_random"])
+        step, elapsed = state["step"], state["elapsed"]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with out.open("a") as log:
+        if step == 0:
+            log.write(json.dumps({"event": "start", "run": spec.key, "steps": args.steps,
+                                  "eval_every": args.eval_every, "code": code_version(),
+                                  "cpu": hardware().get("cpu"), "threads": args.threads,
+                                  "protocol_hash": s.protocol.hash}) + "\n")
+        while step < args.steps:
+            t0, sums = time.perf_counter(), {}
+            n = min(args.eval_every, args.steps - step)
+            for _ in range(n):
+                for k, v in agent.update(agent.sample(rng)).items():
+                    sums[k] = sums.get(k, 0.0) + float(v)
+            dt = time.perf_counter() - t0
+            step, elapsed = step + n, elapsed + dt
+            outcomes = evaluate_protocol(agent.act, s.env, s.protocol, s.tasks)
+            log.write(json.dumps({
+                "event": "eval", "step": step, "updates_per_s": round(n / dt, 2),
+                "success": {t: [o.success for o in v] for t, v in outcomes.items()},
+                "train": {k: v / n for k, v in sums.items()}}) + "\n")
+            log.flush()
+            tmp = ckpt.with_name(f".{ckpt.name}.{os.getpid()}.tmp")
+            torch.save({"agent": agent.state_dict(), "np_rng": rng.bit_generator.state,
+                        "torch_rng": torch.get_rng_state(), "py_random": random.getstate(),
+                        "step": step, "elapsed": elapsed}, tmp)
+            os.replace(tmp, ckpt)
+            print(f"{spec.key} step {step}: " + ", ".join(
+                f"{t} {np.mean([o.success for o in v]):.2f}" for t, v in outcomes.items()),
+                flush=True)
+    s.env.close()
+
+
+if __name__ == "__main__":
+    main()
