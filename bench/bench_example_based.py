@@ -36,7 +36,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from anywhere without install
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_images import ACT, STATE, observations, timed  # noqa: E402
+from bench_images import ACT, STATE, observations, round_robin  # noqa: E402
 
 from baselines.ceborl import CEBORL  # noqa: E402
 from baselines.learners.cql import CQL  # noqa: E402
@@ -93,12 +93,7 @@ def main() -> None:
         updates[name] = build(name, args.batch)
         for _ in range(2):
             updates[name]()
-    rates: dict[str, list[float]] = {k: [] for k in names}
-    for r in range(args.repeats):
-        for name in names:
-            rates[name].append(timed(updates[name], args.seconds, "cpu"))
-        print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f}/s" for k, v in rates.items()),
-              flush=True)
+    rates = round_robin(updates, args.seconds, args.repeats, "cpu")
     medians = {k: statistics.median(v) for k, v in rates.items()}
     out = {"variants": {k: {"updates_per_s": medians[k], "rounds": rates[k]} for k in names},
            "small": SMALL, "batch": args.batch, "threads": torch.get_num_threads(),

@@ -110,6 +110,18 @@ def timed(update: Callable[[], object], seconds: float, device: str) -> float:
     return n / (time.perf_counter() - t)
 
 
+def round_robin(updates: dict[str, Callable[[], object]], seconds: float, repeats: int,
+                device: str) -> dict[str, list[float]]:
+    """Rates of every variant per round, timed in turn (load from elsewhere hits all alike)."""
+    rates: dict[str, list[float]] = {k: [] for k in updates}
+    for r in range(repeats):
+        for name, update in updates.items():
+            rates[name].append(timed(update, seconds, device))
+        print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f}/s" for k, v in rates.items()),
+              flush=True)
+    return rates
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--device", default="cpu")
@@ -132,12 +144,7 @@ def main() -> None:
         sync(args.device)
         warmup[name] = time.perf_counter() - t
         print(f"{name}: built and warmed up in {warmup[name]:.1f} s", flush=True)
-    rates: dict[str, list[float]] = {k: [] for k in names}
-    for r in range(args.repeats):
-        for name in names:
-            rates[name].append(timed(updates[name], args.seconds, args.device))
-        print(f"round {r + 1}: " + ", ".join(f"{k} {v[-1]:.2f}/s" for k, v in rates.items()),
-              flush=True)
+    rates = round_robin(updates, args.seconds, args.repeats, args.device)
     results = {k: {"per_s": statistics.median(v), "rounds": v, "warmup_s": warmup[k]}
                for k, v in rates.items()}
     machine = dict(hardware(), device=args.device, torch_threads=torch.get_num_threads(),

@@ -22,6 +22,8 @@ BENCHES = [
     ("data-sharing", ["bench_data_sharing.py", "--profile", "cpu", "--steps", "60"]),
     # Image updates (CEBORL, CQL) through DrQ's conv encoder, multimodal paper configs, 1 thread.
     ("images", ["bench_images.py"]),
+    # The example-based learners on the state at App. B.2's sizes and at the multimodal cpu ones.
+    ("example-based", ["bench_example_based.py"]),
     # Where the cpu update's time goes, with glibc's default malloc and with the runner's setting.
     ("profile-default", ["profile_cql.py", "--allocator", "default",
                          "--out", "runs/bench/cql_profile-default.json"]),
