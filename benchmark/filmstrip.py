@@ -131,7 +131,8 @@ def film(profile: str, suite: str, method: str, seed: int, tasks: Sequence[str] 
     tasks = list(tasks or p.tasks)
     retrain = (f"rewardless run --profile {profile} --suite {suite} --methods {method} "
                f"--seeds {seed} --force")
-    out: dict[str, list[Filmed]] = {}
+    # One agent per run: a multi-task run (or a shared training) plays several of the tasks.
+    runs: dict[RunSpec, list[tuple[str, Path]]] = {}
     for task in tasks:
         spec = _run_of(profile, suite, method, seed, None if p.multitask else task)
         result_file = (spec if not spec.covers else RunSpec(
@@ -139,43 +140,51 @@ def film(profile: str, suite: str, method: str, seed: int, tasks: Sequence[str] 
         ).result_path(results_root)
         if not result_file.exists():
             raise FilmstripError(f"{result_file}: no result of {spec.key}; run `{retrain}`")
+        runs.setdefault(spec, []).append((task, result_file))
+    out: dict[str, list[Filmed]] = {}
+    for spec, played in runs.items():
         agent_file = final_agent_path(spec, work_root)
         if not agent_file.exists():
             raise FilmstripError(f"{agent_file}: no final agent of {spec.key} (runs keep it since "
-                               f"this version; one made elsewhere is not here): `{retrain}`")
+                                 f"this version; one made elsewhere is not here): `{retrain}`")
         state = torch.load(agent_file, weights_only=True)
         s = setup(spec, render_mode="rgb_array")
         try:
             if (state.get("protocol_hash"), state.get("config_hash")) != (
                     s.protocol.hash, config_hash(s.config)):
                 raise FilmstripError(f"{agent_file}: made under another protocol or config than "
-                                   f"the current {suite}/{profile} one: `{retrain}`")
+                                     f"the current {suite}/{profile} one: `{retrain}`")
             _, agent = s.fresh()
             agent.load_state_dict(state["agent"])
-            frames: dict[int, list[np.ndarray]] = {}
-
-            def observe(_task: str, reset_seed: int, t: int, env,
-                        frames: dict[int, list[np.ndarray]] = frames) -> None:
-                frames.setdefault(reset_seed, []).append(np.asarray(env.render()).copy())
-
-            outcomes = evaluate(agent.act, s.env, task, s.protocol.eval_seeds,
-                                s.protocol.success_metric, observe=observe)
+            for task, result_file in played:
+                out[task] = _film_task(agent, s, task, agent_file, result_file)
         finally:
             s.env.close()
-        recorded = [(e.reset_seed, e.success, e.first_success) for ev in
-                    load_result(result_file).checkpoints[-1].evals if ev.task == task
-                    for e in ev.episodes]
-        if recorded != [(o.reset_seed, o.success, o.first_success) for o in outcomes]:
-            raise FilmstripError(f"{task}: the rollouts of {agent_file} differ from the final "
-                               f"evaluation recorded in {result_file} (another machine or thread "
-                               "count?); no picture of episodes the result does not record")
-        out[task] = [Filmed(task, o, frames[o.reset_seed]) for o in outcomes]
-    return out
+    return {task: out[task] for task in tasks}
+
+
+def _film_task(agent, s, task: str, agent_file: Path, result_file: Path) -> list[Filmed]:
+    """Roll `agent` out on `task` with rendering; the episodes must be the recorded ones."""
+    frames: dict[int, list[np.ndarray]] = {}
+
+    def observe(_task: str, reset_seed: int, t: int, env) -> None:
+        frames.setdefault(reset_seed, []).append(np.asarray(env.render()).copy())
+
+    outcomes = evaluate(agent.act, s.env, task, s.protocol.eval_seeds, s.protocol.success_metric,
+                        observe=observe)
+    recorded = [(e.reset_seed, e.success, e.first_success) for ev in
+                load_result(result_file).checkpoints[-1].evals if ev.task == task
+                for e in ev.episodes]
+    if recorded != [(o.reset_seed, o.success, o.first_success) for o in outcomes]:
+        raise FilmstripError(f"{task}: the rollouts of {agent_file} differ from the final "
+                             f"evaluation recorded in {result_file} (another machine or thread "
+                             "count?); no picture of episodes the result does not record")
+    return [Filmed(task, o, frames[o.reset_seed]) for o in outcomes]
 
 
 def filmstrip(profile: str, suite: str, method: str, seed: int, out: Path,
-            tasks: Sequence[str] | None = None, frames: int = 8,
-            results_root: Path | None = None, work_root: Path | None = None) -> Path:
+              tasks: Sequence[str] | None = None, frames: int = 8,
+              results_root: Path | None = None, work_root: Path | None = None) -> Path:
     """Film the run's final agent (`film`) and write the best/worst strips as one PNG at `out`."""
     filmed = film(profile, suite, method, seed, tasks, results_root, work_root)
     rows = []

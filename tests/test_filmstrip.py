@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from benchmark import protocol
+from benchmark.data import get
 from benchmark.evaluate import EpisodeOutcome
 from benchmark.filmstrip import CELL, FilmstripError, best_and_worst, film, filmstrip, pick_frames
 from benchmark.runner import execute, plan
@@ -69,6 +70,18 @@ def test_filmstrip_refuses_what_it_cannot_show(trained, tmp_path):
     path.write_text(json.dumps(raw))
     with pytest.raises(FilmstripError, match="differ from the final evaluation"):
         film("smoke", "multimodal", "ceborl", 0, ["door-open"], results, root / "runs")
+
+
+def test_a_multitask_runs_one_agent_films_each_of_its_tasks(tmp_path):
+    (spec,) = plan("smoke", ["doordrawer"], ["no-sharing"], seeds=[0])
+    get(protocol.get("doordrawer", "smoke").dataset_id)
+    execute([spec], workers=1, results_root=tmp_path / "results", work_root=tmp_path / "runs",
+            show_progress=False, threads=1)
+    filmed = film("smoke", "doordrawer", "no-sharing", 0, ["door-close", "drawer-open"],
+                  tmp_path / "results", tmp_path / "runs")
+    assert list(filmed) == ["door-close", "drawer-open"]  # the asked order, from one agent
+    for episodes in filmed.values():
+        assert all(len(e.frames) == e.outcome.length + 1 for e in episodes)
 
 
 def test_best_and_worst_and_frame_choice():
