@@ -258,12 +258,14 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
             **common, task=t, trained_with=list(spec.covers),
             checkpoints=[r.model_copy(update={"evals": [e for e in r.evals if e.task == t]})
                          for r in records])) for t in spec.covers]
+    # The final agent before the results: a run killed in between is resumed (its checkpoint
+    # is kept until the results are written), never left done without its agent.
+    _save_checkpoint(final_agent_path(spec, work_root), {
+        "run": spec.key, "protocol_hash": protocol.hash, "config_hash": config_hash(config),
+        "covers": list(spec.covers), "step": step, "agent": agent.state_dict()})
     for path, result in written:
         if path.exists():  # a rerun keeps what it replaces (the CLI refuses without --force)
             move_to_history(path, results_root, "replaced by a rerun")
         write_result(result, path)
-    _save_checkpoint(final_agent_path(spec, work_root), {
-        "run": spec.key, "protocol_hash": protocol.hash, "config_hash": config_hash(config),
-        "covers": list(spec.covers), "step": step, "agent": agent.state_dict()})
     ckpt_path.unlink(missing_ok=True)
     return out_path
