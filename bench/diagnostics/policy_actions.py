@@ -13,8 +13,9 @@ reports, per episode, the hand-to-object distance (start, minimum and when, end;
 object: the door handle or the drawer handle, from the observation) and the mean action over the
 first 20 steps; beside it the same numbers for the dataset's successful episodes of that task
 (their first 20 actions and when they first succeed) and the mean action of those episodes by
-phase: the approach, and around the first success (15 steps before to 30 after). Observation layout:
-benchmark/envs/doordrawer/env.py (hand 0:3, door handle 4:7, drawer handle 11:14).
+phase: the approach, and around the first success (15 steps before to 30 after); and the
+critic's values at those episodes' start states for four actions (`start_values`). Observation
+layout: benchmark/envs/doordrawer/env.py (hand 0:3, door handle 4:7, drawer handle 11:14).
 """
 
 from __future__ import annotations
@@ -110,6 +111,51 @@ def data_episodes(episodes: int) -> dict:
     return out
 
 
+def start_values(method: str, checkpoint: Path, data: dict, states: int = 20) -> dict:
+    """Q at the solved episodes' start states of each hard task, for four actions.
+
+    min over critics of Q(s0, a) for a = the episode's own first action, the approach and the
+    rewarded-phase mean actions (`data_episodes`), and pi(s0); plus the share of start states
+    where the rewarded-phase action is valued above the episode's own first action.
+    """
+    p = protocol_mod.get("doordrawer", "cpu")
+    m = load_method(method)
+    state = torch.load(checkpoint, weights_only=False)
+    base = run_config(m, "doordrawer", "cpu")
+    saved = state["agent"]["learner"]["config"]
+    cfg = dataclasses.replace(base, cql=dataclasses.replace(
+        base.cql, critic_matmul_dtype=saved.get("critic_matmul_dtype", "float32")))
+    own = load_data(m, p, None)[0]
+    env = make_env(p)
+    agent = m(cfg, AgentSpec("doordrawer", p.tasks, None, env.observation_space,
+                             env.action_space, own, None, 0))
+    env.close()
+    agent.load_state_dict(state["agent"])
+    d = load(p.dataset_id, view=views.oracle())
+    out = {}
+    with torch.no_grad():
+        for ti, task in enumerate(p.tasks):
+            if task not in HARD:
+                continue
+            rows = np.flatnonzero(d.task_ids == ti)
+            n = len(rows) // 200
+            r = d.rewards[rows][:, ti].reshape(n, 200)
+            starts = rows.reshape(n, 200)[r.max(1) > 0][:states, 0]
+            s0 = d.observations[starts]
+            k = len(s0)
+            acts = {"own first action": d.actions[starts],
+                    "approach mean": np.tile(data[task]["approach_mean_action"], (k, 1)),
+                    "rewarded-phase mean": np.tile(data[task]["rewarded_mean_action"], (k, 1)),
+                    "pi(s0)": np.stack([agent.act(o, task) for o in s0])}
+            q = {name: agent.learner.q_values(s0, torch.as_tensor(a, dtype=torch.float32)).numpy()
+                 for name, a in acts.items()}
+            out[task] = {"start_states": k, **{name: round(float(v.mean()), 2)
+                                                for name, v in q.items()},
+                         "share_rewarded_above_own": round(float(
+                             (q["rewarded-phase mean"] > q["own first action"]).mean()), 2)}
+    return out
+
+
 def _summary(key: int, dist: np.ndarray, acts: np.ndarray, success: bool,
              first: int | None) -> dict:
     return {"episode": key, "success": bool(success), "first_success": first,
@@ -131,7 +177,13 @@ def main() -> None:
               "policy": policy_episodes(args.method, args.checkpoint, args.episodes),
               "data": data_episodes(args.episodes), "code": code_version(),
               "cpu": hardware().get("cpu")}
+    report["start_values"] = start_values(args.method, args.checkpoint, report["data"])
     for task in HARD:
+        v = report["start_values"][task]
+        print(f"Q at {v['start_states']} solved start states of {task}: " + ", ".join(
+            f"{k} {v[k]:.2f}" for k in ("own first action", "approach mean",
+                                       "rewarded-phase mean", "pi(s0)"))
+              + f"; rewarded-phase above own first action at {v['share_rewarded_above_own']:.0%}")
         for r in report["policy"]["tasks"][task]:
             print(f"policy {task:11s} seed {r['episode']}: success {r['success']}, hand-object "
                   f"{r['dist_start']:.3f} -> min {r['dist_min']:.3f} (step {r['dist_min_step']})"
