@@ -21,22 +21,31 @@ TRACKED_PACKAGES = (
 )
 
 
+#: Tracked paths whose changes do not change what the code computes (git pathspecs): the logs
+#: and checkpoints a running screen rewrites, results, tables and prose. Modified, they do not
+#: make the code "+dirty".
+NOT_CODE = (":(exclude)docs", ":(exclude)leaderboard", ":(exclude)runs", ":(exclude)*.md")
+
+
 @functools.cache
 def code_version() -> str:
-    """``git describe`` of the checkout this code runs from (``+dirty`` when modified).
+    """``git describe`` of the checkout this code runs from (``+dirty`` when its code is modified).
 
-    Falls back to the package version when the code is not in a git checkout (an installed wheel,
-    even one installed into a venv inside some other git repository).
+    Modified files under `NOT_CODE` (a screen's log, committed results) do not count. Falls back
+    to the package version when the code is not in a git checkout (an installed wheel, even one
+    installed into a venv inside some other git repository).
     """
     root = paths.checkout()
     if root is None:
         return f"v{benchmark.__version__}"
     try:
-        out = subprocess.run(
-            ["git", "describe", "--always", "--dirty=+dirty", "--abbrev=12"],
-            cwd=root, capture_output=True, text=True, timeout=10, check=True,
-        )
-        return out.stdout.strip()
+        def git(*args: str) -> str:
+            return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True,
+                                  timeout=10, check=True).stdout.strip()
+
+        describe = git("describe", "--always", "--abbrev=12")
+        changed = git("status", "--porcelain", "--untracked-files=no", "--", ".", *NOT_CODE)
+        return describe + ("+dirty" if changed else "")
     except (OSError, subprocess.SubprocessError):
         return f"v{benchmark.__version__}"
 
