@@ -49,8 +49,8 @@ def _object(task: str) -> slice:
     return OBJECT[task.split("-")[0]]
 
 
-def policy_episodes(method: str, checkpoint: Path, episodes: int) -> dict:
-    """Roll out the checkpoint's policy on each hard task; per-episode distances and actions."""
+def load_agent(method: str, checkpoint: Path) -> tuple[object, int]:
+    """The checkpoint's agent (a `cql_screen.py` or runner checkpoint) and its step."""
     p = protocol_mod.get("doordrawer", "cpu")
     m = load_method(method)
     state = torch.load(checkpoint, weights_only=False)
@@ -58,12 +58,19 @@ def policy_episodes(method: str, checkpoint: Path, episodes: int) -> dict:
     saved = state["agent"]["learner"]["config"]  # the screen may have overridden the dtype
     cfg = dataclasses.replace(base, cql=dataclasses.replace(
         base.cql, critic_matmul_dtype=saved.get("critic_matmul_dtype", "float32")))
-    data = load_data(m, p, None)[0]
     env = make_env(p)
     agent = m(cfg, AgentSpec("doordrawer", p.tasks, None, env.observation_space,
-                             env.action_space, data, None, 0))
+                             env.action_space, load_data(m, p, None)[0], None, 0))
+    env.close()
     agent.load_state_dict(state["agent"])
-    out = {"step": int(state["step"]), "tasks": {}}
+    return agent, int(state["step"])
+
+
+def policy_episodes(agent, step: int, episodes: int) -> dict:
+    """Roll out the agent's policy on each hard task; per-episode distances and actions."""
+    p = protocol_mod.get("doordrawer", "cpu")
+    env = make_env(p)
+    out = {"step": step, "tasks": {}}
     with torch.no_grad():
         for task in HARD:
             rows = []
@@ -111,7 +118,7 @@ def data_episodes(episodes: int) -> dict:
     return out
 
 
-def start_values(method: str, checkpoint: Path, data: dict, states: int = 20) -> dict:
+def start_values(agent, data: dict, states: int = 20) -> dict:
     """Q at the solved episodes' start states of each hard task, for four actions.
 
     min over critics of Q(s0, a) for a = the episode's own first action, the approach and the
@@ -119,18 +126,6 @@ def start_values(method: str, checkpoint: Path, data: dict, states: int = 20) ->
     where the rewarded-phase action is valued above the episode's own first action.
     """
     p = protocol_mod.get("doordrawer", "cpu")
-    m = load_method(method)
-    state = torch.load(checkpoint, weights_only=False)
-    base = run_config(m, "doordrawer", "cpu")
-    saved = state["agent"]["learner"]["config"]
-    cfg = dataclasses.replace(base, cql=dataclasses.replace(
-        base.cql, critic_matmul_dtype=saved.get("critic_matmul_dtype", "float32")))
-    own = load_data(m, p, None)[0]
-    env = make_env(p)
-    agent = m(cfg, AgentSpec("doordrawer", p.tasks, None, env.observation_space,
-                             env.action_space, own, None, 0))
-    env.close()
-    agent.load_state_dict(state["agent"])
     d = load(p.dataset_id, view=views.oracle())
     out = {}
     with torch.no_grad():
@@ -173,11 +168,12 @@ def main() -> None:
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
     torch.set_num_threads(1)
+    agent, step = load_agent(args.method, args.checkpoint)
     report = {"method": args.method, "checkpoint": str(args.checkpoint),
-              "policy": policy_episodes(args.method, args.checkpoint, args.episodes),
+              "policy": policy_episodes(agent, step, args.episodes),
               "data": data_episodes(args.episodes), "code": code_version(),
               "cpu": hardware().get("cpu")}
-    report["start_values"] = start_values(args.method, args.checkpoint, report["data"])
+    report["start_values"] = start_values(agent, report["data"])
     for task in HARD:
         v = report["start_values"][task]
         print(f"Q at {v['start_states']} solved start states of {task}: " + ", ".join(
