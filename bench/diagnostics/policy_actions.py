@@ -55,9 +55,11 @@ def load_agent(method: str, checkpoint: Path) -> tuple[object, int]:
     m = load_method(method)
     state = torch.load(checkpoint, weights_only=False)
     base = run_config(m, "doordrawer", "cpu")
-    saved = state["agent"]["learner"]["config"]  # the screen may have overridden the dtype
-    cfg = dataclasses.replace(base, cql=dataclasses.replace(
-        base.cql, critic_matmul_dtype=saved.get("critic_matmul_dtype", "float32")))
+    # The learner's own settings as saved (a screen overrides some: dtype, alpha, samples...).
+    saved = state["agent"]["learner"]["config"]
+    known = {f.name for f in dataclasses.fields(base.cql)}
+    cfg = dataclasses.replace(base, cql=dataclasses.replace(base.cql, **{
+        k: tuple(v) if isinstance(v, list) else v for k, v in saved.items() if k in known}))
     env = make_env(p)
     agent = m(cfg, AgentSpec("doordrawer", p.tasks, None, env.observation_space,
                              env.action_space, load_data(m, p, None)[0], None, 0))
