@@ -1,28 +1,20 @@
 """tools/antmaze_figures.py: the card figures of an AntMaze dataset, from the data."""
 
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from tool_modules import tool_module
 
 from benchmark.data import generate, load, views
 from benchmark.envs.antmaze.maze import MEDIUM
 
-ROOT = Path(__file__).resolve().parents[2]
 TINY = "antmaze/medium-tiny-v1"
 
 
 @pytest.fixture(scope="module")
 def tool():
-    path = ROOT / "tools" / "antmaze_figures.py"
-    spec = importlib.util.spec_from_file_location("antmaze_figures", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    yield module
-    sys.modules.pop(spec.name, None)
+    with tool_module("antmaze_figures") as module:
+        yield module
 
 
 @pytest.fixture(scope="module")

@@ -1,13 +1,12 @@
 """The goal-reacher trainer: a killed run resumes equal to an uninterrupted one; spec; publish."""
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from tool_modules import tool_module
 
 from benchmark.configs import ConfigFileError
 from benchmark.envs.antmaze import ant
@@ -37,13 +36,8 @@ VOLATILE = ("wall_s", "steps_per_s")  # timings: the only fields that may differ
 
 @pytest.fixture(scope="module")
 def tool():
-    path = ROOT / "tools" / "train_ant_reacher.py"
-    spec = importlib.util.spec_from_file_location("train_ant_reacher", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    yield module
-    sys.modules.pop(spec.name, None)
+    with tool_module("train_ant_reacher") as module:
+        yield module
 
 
 def _spec(tool, tmp_path, text=TINY):
