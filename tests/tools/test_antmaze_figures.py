@@ -1,6 +1,5 @@
 """tools/antmaze_figures.py: the card figures of an AntMaze dataset, from the data."""
 
-
 import numpy as np
 import pytest
 from tool_modules import tool_module
