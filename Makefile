@@ -12,8 +12,8 @@ install:  ## create .venv with the pinned versions behind every published number
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -c constraints.txt -e '.[dev]'
 
-test:  ## the test suite, without the regression check's mutation test (make regression runs it)
-	$(PY) -m pytest -q -x --timeout=900 --durations=25 -m "not regression"
+test:  ## the test suite, without the regression check's mutation test (make regression runs it), over $(WORKERS) processes
+	$(PY) -m pytest -q -x --timeout=900 --durations=25 -m "not regression" -n $(WORKERS) --dist loadfile
 
 regression:  ## retrain every reference baseline (toy suite, ci profile) against the committed bands, then show the check catches injected bugs
 	$(PY) -m benchmark.cli regression check --workers $(WORKERS)

@@ -5,6 +5,9 @@ critics read (OGBench's agents find theirs the same way: a dict and an ``encoder
 Registered here:
 
 - ``identity`` - flattens a state Box; refuses image observations (configure an image encoder).
+- ``standardize`` - a state Box, each dimension shifted and scaled by the training data's mean
+  and standard deviation (`Standardize`; fitted once when the agent is built, the task
+  indicator left as it is), as TD3+BC (Fujimoto and Gu 2021) and CORL's CQL do for D4RL.
 - ``conv`` - the convolutional encoder of DrQ (Kostrikov, Yarats and Fergus 2020, "Image
   Augmentation Is All You Need: Regularizing Deep RL from Pixels", which keeps the encoder of
   SAC-AE, Yarats et al. 2019): for ``Dict(image, state)`` observations
@@ -53,15 +56,22 @@ class Encoder(nn.Module):
 EncoderFactory = Callable[..., Encoder]
 """``factory(observation_space, generator=None) -> Encoder``; `generator` seeds its init."""
 ENCODERS: dict[str, EncoderFactory] = {}
+IMAGE_ENCODERS: set[str] = set()
+"""The registered encoders that read images (the ones a state encoder's refusal suggests)."""
 
 
-def register(name: str) -> Callable[[EncoderFactory], EncoderFactory]:
-    """Register ``factory(observation_space, generator=None) -> Encoder`` under `name`."""
+def register(name: str, images: bool = False) -> Callable[[EncoderFactory], EncoderFactory]:
+    """Register ``factory(observation_space, generator=None) -> Encoder`` under `name`.
+
+    `images`: the encoder reads image observations (listed in `IMAGE_ENCODERS`).
+    """
 
     def wrap(factory: EncoderFactory) -> EncoderFactory:
         if name in ENCODERS:
             raise ValueError(f"encoder {name!r} is registered twice")
         ENCODERS[name] = factory
+        if images:
+            IMAGE_ENCODERS.add(name)
         return factory
 
     return wrap
@@ -139,7 +149,7 @@ def identity(observation_space: spaces.Space,
              generator: torch.Generator | None = None) -> Encoder:
     """State observations as they are (flattened); image observations are refused."""
     if has_images(observation_space):
-        image_encoders = sorted(set(ENCODERS) - {"identity"})
+        image_encoders = sorted(IMAGE_ENCODERS)
         choice = (f"one of {image_encoders}" if image_encoders
                   else "an image encoder (none is registered)")
         raise ValueError(
@@ -150,6 +160,49 @@ def identity(observation_space: spaces.Space,
         raise ValueError(f"encoder 'identity' needs a Box observation space, got "
                          f"{observation_space}")
     return Flatten(observation_space.shape)
+
+
+class Standardize(Flatten):
+    """State features ``(x - mean) / std`` per dimension, the statistics of the training data.
+
+    Fixed, not trained: buffers (saved in the state dict) that start as the identity and are set
+    once by `fit` from the dataset's observations before the first update. A dimension the data
+    hold constant keeps its scale (std 1: it only loses its mean), and the ``keep`` ones (a
+    one-hot task indicator, already on the unit scale and relabeled per batch) stay as they are:
+    standardised by door/drawer's task mix, a 2K-transition task's indicator would read ~12.
+    """
+
+    MIN_STD = 1e-6
+    """Below this a dimension counts as constant."""
+
+    def __init__(self, shape: tuple[int, ...]):
+        super().__init__(shape)
+        self.register_buffer("mean", torch.zeros(self.out_dim))
+        self.register_buffer("std", torch.ones(self.out_dim))
+
+    def fit(self, observations: np.ndarray, keep: slice | None = None) -> None:
+        """Set the statistics from `observations` (N, *shape); the dims in `keep` untouched."""
+        x = np.asarray(observations, dtype=np.float64).reshape(len(observations), self.out_dim)
+        if not len(x) or not np.isfinite(x).all():
+            raise ValueError(f"encoder 'standardize': {len(x)} observations to fit, "
+                             "expected some, all finite")
+        mean, std = x.mean(0), x.std(0)
+        std[std < self.MIN_STD] = 1.0
+        if keep is not None:
+            mean[keep], std[keep] = 0.0, 1.0
+        self.mean.copy_(torch.from_numpy(mean))
+        self.std.copy_(torch.from_numpy(std))
+
+    def forward(self, obs: Tensor, generator: torch.Generator | None = None) -> Tensor:
+        """Standardised, flattened state (`generator` unused: no augmentation)."""
+        return (super().forward(obs) - self.mean) / self.std
+
+
+@register("standardize")
+def standardize(observation_space: spaces.Space,
+                generator: torch.Generator | None = None) -> Encoder:
+    """State observations standardised by the training data's statistics (`Standardize`)."""
+    return Standardize(identity(observation_space).shape)
 
 
 # ---------------------------------------------------------------------------------- images
@@ -233,7 +286,7 @@ def _image_space(observation_space: spaces.Space, name: str) -> spaces.Box:
     return observation_space
 
 
-@register("conv")
+@register("conv", images=True)
 def conv(observation_space: spaces.Space, generator: torch.Generator | None = None) -> Encoder:
     """DrQ's convolutional encoder (`ConvEncoder`) on the frames of an image observation."""
     return ConvEncoder(_image_space(observation_space, "conv").shape, generator=generator)

@@ -9,11 +9,12 @@ drawn uniformly from every other task's data D_{j != i} (shared), whose observat
 observation are relabeled to task i with `benchmark.tasks.condition_on_task` (and lose their
 termination, which belongs to task j: an AntMaze row that reached task j's goal ends task j's
 episode, not task i's, so as task i's row it bootstraps - unless its reward for task i is 1,
-which in data whose episodes end at success ends task i's episode too, `MultiTaskCQL.sample`). Equal blocks keep the
-2K-transition demo tasks from drowning in the 152K-transition ones; equal own/shared halves follow
-CDS's practice of sampling D_i and D_{j->i} in equal amounts (our reading; the text gives no
-ratio). The reward source gives each row its reward for its target task, the sharing rule its
-weight, and `baselines.learners.cql.CQL` takes the step with those weights on critic and actor.
+which in data whose episodes end at success ends task i's episode too, `MultiTaskCQL.sample`).
+Equal blocks keep the 2K-transition demo tasks from drowning in the 152K-transition ones; equal
+own/shared halves follow CDS's practice of sampling D_i and D_{j->i} in equal amounts (our
+reading; the text gives no ratio). The reward source gives each row its reward for its target
+task, the sharing rule its weight, and `baselines.learners.cql.CQL` takes the step with those
+weights on critic and actor.
 
 A single-task run (``spec.task`` set: K = 1, the run's task) is the same agent with one block; in
 a domain whose observations carry no task indicator (multimodal) nothing is relabeled and
@@ -46,7 +47,12 @@ from baselines.components.sharing import SharingRule
 from baselines.learners.cql import CQL
 from baselines.learners.cql import Config as CQLConfig
 from benchmark.agent import AgentSpec, Observations, gather_transitions, success_observations
-from benchmark.tasks import condition_on_task, domain_of, has_task_indicator
+from benchmark.tasks import (
+    condition_on_task,
+    domain_of,
+    has_task_indicator,
+    task_indicator,
+)
 
 
 def agent_tasks(spec: AgentSpec) -> tuple[str, ...]:
@@ -101,6 +107,20 @@ def task_relabeler(suite: str, num_tasks: int) -> Relabel | None:
                              f"observation, and {domain} observations carry none")
         return None
     return functools.partial(condition_on_task, domain)
+
+
+def fit_encoder(learner: Any, spec: AgentSpec) -> None:
+    """Fit the learner's encoder to the training data when it is fitted to data (``standardize``).
+
+    The statistics are the dataset's observations as stored (each row with its own task's
+    indicator, which the fit leaves alone); other encoders have no ``fit`` and are untouched.
+    """
+    fit = getattr(learner.encoder, "fit", None)
+    if fit is None:
+        return
+    domain = domain_of(spec.suite)
+    fit(spec.data.observations,
+        keep=task_indicator(domain).slice if has_task_indicator(domain) else None)
 
 
 class TaskBalancedSampler:
@@ -217,6 +237,7 @@ class MultiTaskCQL:
         # The learner first: a config its encoder cannot serve fails before any data work.
         self.learner = CQL(spec.observation_space, spec.action_space.shape[0], cql_config,
                            seed=spec.seed)
+        fit_encoder(self.learner, spec)
         data = spec.data
         self.tasks = agent_tasks(spec)
         self.data_tasks = tuple(data.tasks)

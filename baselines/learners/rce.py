@@ -60,6 +60,7 @@ from baselines.learners.multitask import (
     agent_tasks,
     as_observation,
     example_observations,
+    fit_encoder,
     task_relabeler,
 )
 from benchmark.agent import (
@@ -282,6 +283,7 @@ class MultiTaskRCE:
         # The learner first: a config its encoder cannot serve fails before any data work.
         self.learner = learner(spec.observation_space, spec.action_space.shape[0], config,
                                spec.seed)
+        fit_encoder(self.learner, spec)
         data = spec.data
         self.tasks = agent_tasks(spec)
         targets = [data.tasks.index(t) for t in self.tasks]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from benchmark.data.cache import dataset_dir
 from benchmark.data.download import fetch_file, mirror_urls, sha256_file
-from benchmark.data.generation import build_manifest, fingerprint, generate
+from benchmark.data.generation import build_manifest, exclusive, fingerprint, generate
 from benchmark.data.manifest import (
     MANIFEST_NAME,
     Manifest,
@@ -148,6 +148,20 @@ def get(
     if (folder / MANIFEST_NAME).is_file() and verify(dataset_id, root=root).ok:
         log(f"{dataset_id}: already present and verified in {folder}")
         return read_manifest(folder / MANIFEST_NAME)
+    # A second process asking for the same dataset waits for the first, then finds it present.
+    with exclusive(folder, wait=True, on_wait=lambda pid: log(
+            f"{dataset_id}: waiting for process {pid}, which is writing it")):
+        if (folder / MANIFEST_NAME).is_file() and verify(dataset_id, root=root).ok:
+            log(f"{dataset_id}: made present by another process in {folder}")
+            return read_manifest(folder / MANIFEST_NAME)
+        return _fetch_or_generate(dataset_id, root, folder, workers, on_bytes, on_shard, log)
+
+
+def _fetch_or_generate(dataset_id: str, root: Path | None, folder: Path, workers: int,
+                       on_bytes: Callable[[int], None] | None,
+                       on_shard: Callable[[str, int, int], None] | None,
+                       log: Callable[[str], None]) -> Manifest:
+    """`get`'s work under the folder's lock: download from a mirror, else regenerate."""
     reference = reference_manifest(dataset_id)
     if reference is not None:
         if mirror_urls(reference.mirrors, f"{dataset_id}/{MANIFEST_NAME}"):
@@ -163,7 +177,8 @@ def get(
                 log(f"{dataset_id}: {len(failed)} of {len(reference.files)} file(s) could not be "
                     f"downloaded ({', '.join(failed)}); generating what is missing")
     log(f"{dataset_id}: generating from datasets/{dataset_id}/spec.toml")
-    manifest = generate(dataset_id, out=root, workers=workers, on_shard=on_shard)
+    manifest = generate(dataset_id, out=root, workers=workers, on_shard=on_shard,
+                        locked=True)
     report = verify(dataset_id, root=root)
     if not report.ok:
         raise DatasetError(f"{dataset_id}: regenerated data failed verification: {report.problems}")

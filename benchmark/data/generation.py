@@ -187,6 +187,7 @@ def generate(
     out: Path | None = None,
     workers: int = 1,
     on_shard: Callable[[str, int, int], None] | None = None,
+    locked: bool = False,
 ) -> Manifest:
     """Generate `dataset_id` into the cache (or `out`) and return its manifest.
 
@@ -196,16 +197,26 @@ def generate(
         workers: Worker processes; 1 generates in this process.
         on_shard: Called as ``on_shard(name, done, total)`` after each shard completes (or is
             found complete), for progress display.
+        locked: The caller already holds `exclusive` on the dataset's folder; otherwise it is
+            taken here, and another process holding it is an error (`DatasetError`).
     """
     spec = get_spec(dataset_id)
     folder = dataset_dir(dataset_id, out, create=True)
-    with _exclusive(folder):
+    if locked:
+        return _generate_locked(spec, folder, workers, on_shard)
+    with exclusive(folder):
         return _generate_locked(spec, folder, workers, on_shard)
 
 
 @contextlib.contextmanager
-def _exclusive(folder: Path) -> Iterator[None]:
-    """Hold an exclusive lock on `folder` so two generators never write the same shards."""
+def exclusive(folder: Path, wait: bool = False,
+              on_wait: Callable[[str], None] = lambda _: None) -> Iterator[None]:
+    """Hold an exclusive lock on `folder` so two processes never write the same dataset.
+
+    Another holder is an error (`DatasetError`, naming its pid) unless `wait`: then
+    ``on_wait(pid)`` is called once and the lock is taken when the holder lets it go (its
+    process ends or it finishes: a killed holder's lock goes with it).
+    """
     lock_path = folder / ".generate.lock"
     with open(lock_path, "a+") as lock:
         try:
@@ -213,10 +224,13 @@ def _exclusive(folder: Path) -> Iterator[None]:
         except BlockingIOError as exc:
             lock.seek(0)
             holder = lock.read().strip() or "?"
-            raise DatasetError(
-                f"{folder}: another generation (pid {holder}) is writing this dataset; wait for "
-                "it to finish or stop it (a rerun resumes where it stopped)"
-            ) from exc
+            if not wait:
+                raise DatasetError(
+                    f"{folder}: another generation (pid {holder}) is writing this dataset; wait "
+                    "for it to finish or stop it (a rerun resumes where it stopped)"
+                ) from exc
+            on_wait(holder)
+            fcntl.flock(lock, fcntl.LOCK_EX)
         lock.truncate(0)
         lock.write(str(os.getpid()))
         lock.flush()

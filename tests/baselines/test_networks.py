@@ -1,5 +1,7 @@
 """The shared network pieces: the encoder registry, the MLP builder and the action scaler."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -32,6 +34,7 @@ def test_identity_refuses_images_and_names_the_setting(space):
 
 def test_the_message_names_registered_image_encoders(monkeypatch):
     monkeypatch.setitem(encoders.ENCODERS, "tiny-cnn", lambda space: None)
+    monkeypatch.setattr(encoders, "IMAGE_ENCODERS", {*encoders.IMAGE_ENCODERS, "tiny-cnn"})
     with pytest.raises(ValueError, match=r"one of \['conv', 'tiny-cnn'\]"):
         encoders.make_encoder("identity", IMAGE_SPACES[0])
     with pytest.raises(ValueError, match="no encoder 'cnn'.*registered"):
@@ -71,3 +74,57 @@ def test_action_scaler_round_trips_a_box():
     assert identity.to_unit(env) is env
     with pytest.raises(ValueError, match="bounded"):
         ActionScaler(gym.spaces.Box(-np.inf, np.inf, (2,), np.float32))
+
+
+def test_standardize_fits_the_data_and_leaves_the_indicator_and_constants_alone():
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.normal(3.0, 0.05, (500, 2)), np.full((500, 1), 7.0),
+                        np.eye(2)[rng.integers(0, 2, 500)]], axis=1).astype(np.float32)
+    enc = encoders.make_encoder("standardize", gym.spaces.Box(-np.inf, np.inf, (5,), np.float32))
+    assert not list(enc.parameters())  # fixed statistics, never trained
+    torch.testing.assert_close(enc(torch.from_numpy(x)), torch.from_numpy(x))  # identity unfitted
+    enc.fit(x, keep=slice(3, 5))
+    z = enc(torch.from_numpy(x)).numpy()
+    np.testing.assert_allclose(z[:, :2].mean(0), 0.0, atol=1e-4)
+    np.testing.assert_allclose(z[:, :2].std(0), 1.0, atol=1e-3)
+    assert np.all(z[:, 2] == 0.0)  # a constant dimension loses its mean, keeps its scale
+    np.testing.assert_array_equal(z[:, 3:], x[:, 3:])  # the one-hot as it was
+    again = encoders.make_encoder("standardize",
+                                  gym.spaces.Box(-np.inf, np.inf, (5,), np.float32))
+    again.load_state_dict(enc.state_dict())  # the statistics travel with the checkpoint
+    torch.testing.assert_close(again(torch.from_numpy(x)), enc(torch.from_numpy(x)), rtol=0,
+                               atol=0)
+    with pytest.raises(ValueError, match="standardize.*finite"):
+        enc.fit(np.full((3, 5), np.nan))
+    with pytest.raises(ValueError, match="encoder 'identity'.*holds images"):
+        encoders.make_encoder("standardize", IMAGE_SPACES[1])
+
+
+@pytest.mark.parametrize("module", [no_sharing, rce])
+def test_a_multitask_agent_fits_its_standardize_encoder_to_its_data(module):
+    """CQL and RCE agents alike: the statistics are the data's, the task indicator excluded."""
+    from benchmark import protocol
+    from benchmark.agent import load_method, methods
+    from benchmark.evaluate import make_env
+    from benchmark.runner.loop import load_data
+    from benchmark.tasks import task_indicator
+
+    p = protocol.get("toy", "smoke")
+    name = module.__name__.rsplit(".", 1)[-1].replace("_", "-")
+    data, examples, _ = load_data(load_method(methods()[name]), p, None)
+    env = make_env(p)
+    spec = AgentSpec("toy", p.tasks, None, env.observation_space, env.action_space, data,
+                     examples, 0)
+    env.close()
+    cfg = module.Config()
+    cql = dataclasses.replace(cfg.cql if module is no_sharing else cfg.rce.cql,
+                              encoder="standardize")
+    cfg = dataclasses.replace(cfg, **({"cql": cql} if module is no_sharing else
+                                      {"rce": dataclasses.replace(cfg.rce, cql=cql)}))
+    enc = module.make(cfg, spec).learner.encoder
+    ind = task_indicator("toy").slice
+    obs = np.asarray(data.observations, np.float64)
+    state = np.ones(obs.shape[1], bool)
+    state[ind] = False
+    np.testing.assert_allclose(enc.mean.numpy()[state], obs.mean(0)[state], rtol=1e-5)
+    assert np.all(enc.mean.numpy()[ind] == 0.0) and np.all(enc.std.numpy()[ind] == 1.0)

@@ -295,12 +295,41 @@ def test_third_party_mcap_decoder_reads_our_files(fake_datasets):
 
 def test_concurrent_generation_of_one_dataset_is_refused(fake_datasets):
     from benchmark.data.cache import dataset_dir
-    from benchmark.data.generation import _exclusive
+    from benchmark.data.generation import exclusive
 
     folder = dataset_dir("fake/tiny-v1", create=True)
-    with _exclusive(folder), pytest.raises(DatasetError, match="another generation"):
+    with exclusive(folder), pytest.raises(DatasetError, match="another generation"):
         generate("fake/tiny-v1")
     generate("fake/tiny-v1")  # the lock is released afterwards
+
+
+def test_get_waits_for_another_writer_then_uses_its_dataset(fake_datasets):
+    """Two processes asking for one dataset (e.g. parallel test workers): the second waits."""
+    import threading
+
+    from benchmark.data.cache import dataset_dir
+    from benchmark.data.generation import exclusive
+
+    folder = dataset_dir("fake/tiny-v1", create=True)
+    holding, release = threading.Event(), threading.Event()
+
+    def writer():  # another lock holder (flock: a second open file conflicts like a process)
+        with exclusive(folder):
+            holding.set()
+            release.wait(10)  # until the reader below is asking
+            generate("fake/tiny-v1", locked=True)
+
+    thread = threading.Thread(target=writer, daemon=True)
+    thread.start()
+    assert holding.wait(30)
+    messages: list[str] = []
+    threading.Timer(0.5, release.set).start()
+    get("fake/tiny-v1", log=messages.append)
+    thread.join(10)
+    assert not thread.is_alive()
+    assert any("waiting for process" in m for m in messages), messages
+    assert "made present by another process" in messages[-1], messages
+    assert verify("fake/tiny-v1").ok
 
 
 def test_montage_shows_start_and_success_frames(fake_datasets, tmp_path):
