@@ -17,7 +17,7 @@ test:  ## the test suite, without the regression check's mutation test (make reg
 
 regression:  ## retrain every reference baseline (toy suite, ci profile) against the committed bands, then show the check catches injected bugs
 	$(PY) -m benchmark.cli regression check --workers $(WORKERS)
-	$(PY) -m pytest -q -x --timeout=900 -m regression tests/test_regression_mutations.py
+	$(PY) -m pytest -q -x --timeout=900 -m regression -n $(WORKERS) tests/test_regression_mutations.py
 
 regression-update:  ## remake leaderboard/regression/bands.json from seeds 0-4; commit it saying why the bands moved
 	$(PY) -m benchmark.cli regression update --seeds 0-4 --workers $(WORKERS)

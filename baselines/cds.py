@@ -18,26 +18,13 @@ from dataclasses import dataclass
 from baselines import CONFIGS
 from baselines.components.rewards import TrueRewards
 from baselines.components.sharing import ConservativeWeight
-from baselines.learners.cql import Config as CQLConfig
-from baselines.learners.multitask import MultiTaskCQL
+from baselines.learners.multitask import ConservativeSharingConfig, MultiTaskCQL
 from benchmark.agent import AgentSpec, method
 
 
 @dataclass(frozen=True)
-class Config:
+class Config(ConservativeSharingConfig):
     """CDS hyperparameters."""
-
-    batch_size: int = 256
-    """Transitions per update, split evenly over tasks (App. B.2 of the example-based paper)."""
-    shared_fraction: float = 0.5
-    """Share of each task's rows shared from other tasks (our decision: CDS samples equally)."""
-    percentile: float = 50.0
-    """k of P_k% in Eq. 2 (not given by the papers, FACTS.md sec. 3; our decision: the median)."""
-    tau_momentum: float = 0.99
-    """Momentum of the running average of |Delta| that sets tau (Sec. 4.3 "running average";
-    the rate is our decision)."""
-    cql: CQLConfig = CQLConfig()
-    """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, ...; baselines/learners/cql.py)."""
 
 
 @method(name="cds", config=Config, view="oracle", configs=CONFIGS)

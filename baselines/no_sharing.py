@@ -18,19 +18,13 @@ from dataclasses import dataclass
 from baselines import CONFIGS
 from baselines.components.rewards import OwnRewards
 from baselines.components.sharing import NoSharing
-from baselines.learners.cql import Config as CQLConfig
-from baselines.learners.multitask import MultiTaskCQL
+from baselines.learners.multitask import AgentConfig, MultiTaskCQL
 from benchmark.agent import AgentSpec, method
 
 
 @dataclass(frozen=True)
-class Config:
+class Config(AgentConfig):
     """No Sharing hyperparameters."""
-
-    batch_size: int = 256
-    """Transitions per update, split evenly over tasks (App. B.2 of the example-based paper)."""
-    cql: CQLConfig = CQLConfig()
-    """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, ...; baselines/learners/cql.py)."""
 
 
 @method(name="no-sharing", config=Config, view="labeled", configs=CONFIGS)

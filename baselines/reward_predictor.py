@@ -18,25 +18,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from baselines import CONFIGS
-from baselines.components.rewards import ClassifierConfig, LearnedClassifier
+from baselines.components.rewards import LearnedClassifier
 from baselines.components.sharing import ShareAll
-from baselines.learners.cql import Config as CQLConfig
-from baselines.learners.multitask import MultiTaskCQL
+from baselines.learners.multitask import ClassifierSharingConfig, MultiTaskCQL
 from benchmark.agent import AgentSpec, method
 
 
 @dataclass(frozen=True)
-class Config:
+class Config(ClassifierSharingConfig):
     """Reward Predictor hyperparameters."""
-
-    batch_size: int = 256
-    """Transitions per update, split evenly over tasks (App. B.2 of the example-based paper)."""
-    shared_fraction: float = 0.5
-    """Share of each task's rows shared from other tasks (our decision: CDS samples equally)."""
-    classifier: ClassifierConfig = ClassifierConfig()
-    """Reward classifier: 1000 steps, lr 3e-4, batch 256 (ORIL, FACTS.md sec. 1), 2x256 MLP."""
-    cql: CQLConfig = CQLConfig()
-    """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, ...; baselines/learners/cql.py)."""
 
 
 @method(name="reward-predictor", config=Config, view="labeled", configs=CONFIGS)

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -42,7 +43,7 @@ import torch
 
 from baselines.components.encoders import as_tensors
 from baselines.components.networks import ActionScaler
-from baselines.components.rewards import Relabel, RewardSource
+from baselines.components.rewards import ClassifierConfig, Relabel, RewardSource
 from baselines.components.sharing import SharingRule
 from baselines.learners.cql import CQL
 from baselines.learners.cql import Config as CQLConfig
@@ -320,3 +321,43 @@ class MultiTaskCQL:
         self.learner.load_state_dict(state["learner"])
         self.reward_source.load_state_dict(state["reward_source"])
         self.sharing.load_state_dict(state["sharing"])
+
+
+# ----------------------------------------------------------------------------- the agents' configs
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """What every `MultiTaskCQL` method sets: the batch and the CQL learner."""
+
+    batch_size: int = 256
+    """Transitions per update, split evenly over tasks (App. B.2 of the example-based paper)."""
+    cql: CQLConfig = CQLConfig()
+    """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, ...; baselines/learners/cql.py)."""
+
+
+@dataclass(frozen=True)
+class SharingConfig(AgentConfig):
+    """A method that shares other tasks' rows: how many of each task's block are shared."""
+
+    shared_fraction: float = 0.5
+    """Share of each task's rows shared from other tasks (our decision: CDS samples equally)."""
+
+
+@dataclass(frozen=True)
+class ConservativeSharingConfig(SharingConfig):
+    """CDS's weight sigma(Delta / tau) (`baselines.components.sharing.ConservativeWeight`)."""
+
+    percentile: float = 50.0
+    """k of P_k% in Eq. 2 (not given by the papers, FACTS.md sec. 3; our decision: the median)."""
+    tau_momentum: float = 0.99
+    """Momentum of the running average of |Delta| that sets tau (Sec. 4.3 "running average";
+    the rate is our decision)."""
+
+
+@dataclass(frozen=True)
+class ClassifierSharingConfig(SharingConfig):
+    """A method whose rewards come from a learned classifier (Reward Predictor, VICE)."""
+
+    classifier: ClassifierConfig = ClassifierConfig()
+    """The classifier: 1000 steps, lr 3e-4, batch 256 (ORIL, FACTS.md sec. 1), 2x256 MLP."""
