@@ -145,13 +145,17 @@ def get(
     configured or every mirror fails, the dataset is regenerated from its spec.
     """
     folder = dataset_dir(dataset_id, root, create=True)
-    if (folder / MANIFEST_NAME).is_file() and verify(dataset_id, root=root).ok:
+
+    def present() -> bool:
+        return (folder / MANIFEST_NAME).is_file() and verify(dataset_id, root=root).ok
+
+    if present():  # checked before locking: a present dataset needs no write access
         log(f"{dataset_id}: already present and verified in {folder}")
         return read_manifest(folder / MANIFEST_NAME)
     # A second process asking for the same dataset waits for the first, then finds it present.
     with exclusive(folder, wait=True, on_wait=lambda pid: log(
             f"{dataset_id}: waiting for process {pid}, which is writing it")):
-        if (folder / MANIFEST_NAME).is_file() and verify(dataset_id, root=root).ok:
+        if present():
             log(f"{dataset_id}: made present by another process in {folder}")
             return read_manifest(folder / MANIFEST_NAME)
         return _fetch_or_generate(dataset_id, root, folder, workers, on_bytes, on_shard, log)
