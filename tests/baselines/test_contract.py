@@ -7,21 +7,10 @@ import numpy as np
 import pytest
 import torch
 
-from benchmark import protocol
-from benchmark.agent import VIEWS, Agent, AgentSpec, Method, load_method, methods
-from benchmark.evaluate import evaluate, make_env
-from benchmark.runner.loop import load_data
+from benchmark.agent import VIEWS, Agent, Method, load_method, methods
+from benchmark.evaluate import evaluate
 
 TARGETS = sorted(methods().values()) + ["examples.my_method.method:make"]
-
-
-def _spec(method: Method, seed: int = 0):
-    p = protocol.get("toy", "smoke")
-    data, examples, _ = load_data(method, p, None)
-    env = make_env(p)
-    return AgentSpec(suite="toy", tasks=p.tasks, task=None, observation_space=env.observation_space,
-                     action_space=env.action_space, data=data, success_examples=examples,
-                     seed=seed), env
 
 
 def _config(method: Method):
@@ -56,9 +45,9 @@ def test_registry_names_match_method_names():
         assert load_method(name) is load_method(target)
 
 
-def test_agent_contract(method):
+def test_agent_contract(method, toy_spec):
     torch.manual_seed(0)
-    spec, env = _spec(method)
+    spec, env = toy_spec(method)
     agent = method(_config(method), spec)
     assert isinstance(agent, Agent)
     infos = _train(agent, np.random.default_rng(0), 200)  # a few hundred updates on the toy data
@@ -74,9 +63,9 @@ def test_agent_contract(method):
     assert [o.reset_seed for o in outcomes] == [1, 2]
 
 
-def test_state_dict_restores_training_bit_for_bit(method):
+def test_state_dict_restores_training_bit_for_bit(method, toy_spec):
     torch.manual_seed(0)
-    spec, env = _spec(method)
+    spec, env = toy_spec(method)
     a = method(_config(method), spec)
     rng = np.random.default_rng(0)
     _train(a, rng, 2)
@@ -100,8 +89,8 @@ def test_state_dict_restores_training_bit_for_bit(method):
     np.testing.assert_array_equal(a.act(obs, "left"), b.act(obs, "left"))
 
 
-def test_runner_grants_only_the_declared_view(method):
-    spec, _ = _spec(method)
+def test_runner_grants_only_the_declared_view(method, toy_spec):
+    spec, _ = toy_spec(method)
     if method.data.view == "unlabeled":
         assert spec.data.rewards is None and spec.data.reward_mask is None
     if not method.data.success_examples:

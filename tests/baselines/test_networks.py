@@ -101,20 +101,14 @@ def test_standardize_fits_the_data_and_leaves_the_indicator_and_constants_alone(
 
 
 @pytest.mark.parametrize("module", [no_sharing, rce])
-def test_a_multitask_agent_fits_its_standardize_encoder_to_its_data(module):
+def test_a_multitask_agent_fits_its_standardize_encoder_to_its_data(module, toy_spec):
     """CQL and RCE agents alike: the statistics are the data's, the task indicator excluded."""
-    from benchmark import protocol
     from benchmark.agent import load_method, methods
-    from benchmark.evaluate import make_env
-    from benchmark.runner.loop import load_data
     from benchmark.tasks import task_indicator
 
-    p = protocol.get("toy", "smoke")
     name = module.__name__.rsplit(".", 1)[-1].replace("_", "-")
-    data, examples, _ = load_data(load_method(methods()[name]), p, None)
-    env = make_env(p)
-    spec = AgentSpec("toy", p.tasks, None, env.observation_space, env.action_space, data,
-                     examples, 0)
+    spec, env = toy_spec(load_method(methods()[name]))
+    data = spec.data
     env.close()
     cfg = module.Config()
     cql = dataclasses.replace(cfg.cql if module is no_sharing else cfg.rce.cql,
