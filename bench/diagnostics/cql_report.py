@@ -58,23 +58,14 @@ def describe(start: dict) -> str:
     return f"{start['method']} seed {start['seed']}: " + (", ".join(parts) or "cpu config")
 
 
-def table(name: str) -> str:
-    recs = load(name)
-    start = recs[0]
-    lines = [f"### {name}", "", describe(start) + f" (float32 critic, {start['cpu']})", ""]
-    lines += ["| updates | " + " | ".join(TASKS) + " |", "|---|" + "---|" * len(TASKS)]
-    for r in recs:
-        if r["event"] == "eval":
-            cells = [f"{sum(r['success'][t])}/{len(r['success'][t])}" for t in TASKS]
-            lines.append(f"| {r['step']:,} | " + " | ".join(cells) + " |")
-    lines += ["", "| updates | upd/s | Q data | alpha' | entropy | "
+def critic_tables(diags: list[dict]) -> list[str]:
+    """The critic diagnostics per diagnostic point (two tables)."""
+    lines = ["", "| updates | upd/s | Q data | alpha' | entropy | "
               "DC start: dQ, demo>pi, dist | WO start: dQ, demo>pi, dist | "
               "DC all rows: dQ, demo>pi | WO all rows: dQ, demo>pi | "
               "DC Q(0-49) vs return (in-ep / +tail) | WO Q(0-49) vs return |",
               "|---|" + "---|" * 10]
-    for r in recs:
-        if r["event"] != "diag":
-            continue
+    for r in diags:
         tr, pr = r["train"], r["probe"]
         ap = tr.get("critic/alpha_prime")
         cells = [f"{r['step']:,}", f"{r['updates_per_s']:.1f}", f"{tr['critic/q_mean']:.1f}",
@@ -91,13 +82,27 @@ def table(name: str) -> str:
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "| updates | Q data | Q policy samples | Q uniform samples | CQL gap | TD loss |"
               " entropy coef |", "|---|---|---|---|---|---|---|"]
+    for r in diags:
+        tr = r["train"]
+        lines.append(f"| {r['step']:,} | {tr['critic/q_mean']:.1f} | {tr['critic/q_pi_mean']:.1f}"
+                     f" | {tr['critic/q_random_mean']:.1f} | {tr['critic/cql_gap']:.2f} | "
+                     f"{tr['critic/td_loss']:.2f} | {tr['alpha/entropy_coef']:.2f} |")
+    return lines
+
+
+def table(name: str) -> str:
+    recs = load(name)
+    start = recs[0]
+    kind = "no critic" if start["method"] == "bc" else "float32 critic"
+    lines = [f"### {name}", "", describe(start) + f" ({kind}, {start['cpu']})", ""]
+    lines += ["| updates | " + " | ".join(TASKS) + " |", "|---|" + "---|" * len(TASKS)]
     for r in recs:
-        if r["event"] == "diag":
-            tr = r["train"]
-            lines.append(f"| {r['step']:,} | {tr['critic/q_mean']:.1f} | "
-                         f"{tr['critic/q_pi_mean']:.1f}"
-                         f" | {tr['critic/q_random_mean']:.1f} | {tr['critic/cql_gap']:.2f} | "
-                         f"{tr['critic/td_loss']:.2f} | {tr['alpha/entropy_coef']:.2f} |")
+        if r["event"] == "eval":
+            cells = [f"{sum(r['success'][t])}/{len(r['success'][t])}" for t in TASKS]
+            lines.append(f"| {r['step']:,} | " + " | ".join(cells) + " |")
+    diags = [r for r in recs if r["event"] == "diag" and r["probe"]]  # BC: no critic, no probe
+    if diags:
+        lines += critic_tables(diags)
     end = [r for r in recs if r["event"] in ("done", "stopped")]
     if end:
         lines += ["", f"{end[-1]['event']} at {end[-1]['step']:,} updates"]
@@ -116,7 +121,7 @@ def plot(names: list[str], path: Path) -> None:
     for i, name in enumerate(names):
         recs = load(name)
         ev = [r for r in recs if r["event"] == "eval"]
-        dg = [r for r in recs if r["event"] == "diag"]
+        dg = [r for r in recs if r["event"] == "diag" and r["probe"]]
         off = 1.5 * (i - (len(names) - 1) / 2)
         for ax, t in zip(axes[0], TASKS, strict=True):
             ax.plot([r["step"] for r in ev], [100 * r["rate"][t] + off for r in ev],

@@ -1,5 +1,8 @@
 """Screen CQL settings on door/drawer: success per checkpoint plus the critic diagnostics.
 
+(``--method bc`` gives BC's success per checkpoint beside them: no critic, no probe; ``--set``
+then overrides BC's own Config fields.)
+
 Issue 11 part 2. At the cpu profile every CQL method scored 0% on door-open, door-close and
 drawer-open. This script trains ONE method (default No Sharing, seed 0) through the normal agent
 factory with a modified CQL config, built as
@@ -74,7 +77,7 @@ from benchmark.runner.loop import load_data  # noqa: E402
 DATA_DIR = ROOT / "docs" / "diagnostics" / "data"
 CKPT_DIR = ROOT / "runs" / "diagnostics"
 METHODS = {n: f"baselines.{n.replace('-', '_')}:make" for n in
-           ("no-sharing", "uds", "cuds", "cds", "sharing-all")}  # module:factory, stable names
+           ("no-sharing", "uds", "cuds", "cds", "sharing-all", "bc")}  # module:factory
 DEMO_TASKS = (1, 2)  # door-close, drawer-open: the limited-demonstration tasks
 
 
@@ -208,7 +211,9 @@ def run_one(entry: dict) -> None:
     shift = tuple(float(x) for x in shift) if shift else None
     # JSON lists are the config's tuples (hidden_dims), so a resumed state's config matches.
     overrides = {k: tuple(v) if isinstance(v, list) else v for k, v in entry.get("set", {}).items()}
-    overrides.setdefault("critic_matmul_dtype", entry.get("dtype", "float32"))
+    critic = method_name != "bc"  # BC (a learning curve beside the CQL family's) has no critic
+    if critic:
+        overrides.setdefault("critic_matmul_dtype", entry.get("dtype", "float32"))
     log = Log(DATA_DIR / f"{name}.jsonl")
     stop_file = DATA_DIR / f"{name}.stop"
     if finished(log, steps):
@@ -228,7 +233,8 @@ def run_one(entry: dict) -> None:
         p = dataclasses.replace(p, eval_episodes=int(entry["episodes"]))
     m = load_method(METHODS.get(method_name, method_name))
     base = run_config(m, "doordrawer", "cpu")
-    cfg = dataclasses.replace(base, cql=dataclasses.replace(base.cql, **overrides))
+    cfg = (dataclasses.replace(base, cql=dataclasses.replace(base.cql, **overrides)) if critic
+           else dataclasses.replace(base, **overrides))
     data = load_data(m, p, None)[0]
     env = make_env(p)
     rng = seed_all(seed)
@@ -242,15 +248,20 @@ def run_one(entry: dict) -> None:
             return ((_f(batch) - _s[0]) * _s[1]).astype(np.float32)
 
         agent.reward_source.rewards = shifted
-    probe_data = data if method_name == "no-sharing" else load_data(
-        load_method(METHODS["no-sharing"]), p, None)[0]  # the demo tasks' own labeled rows
-    probe = DemoProbe(probe_data, agent, cfg.cql.discount, shift)
+    if critic:
+        probe_data = data if method_name == "no-sharing" else load_data(
+            load_method(METHODS["no-sharing"]), p, None)[0]  # the demo tasks' own labeled rows
+        probe: Any = DemoProbe(probe_data, agent, cfg.cql.discount, shift)
+    else:
+        def probe() -> dict:
+            return {}
 
     ckpt = CKPT_DIR / f"{name}.pt"
     step, elapsed = 0, 0.0
     if ckpt.exists():
         state = torch.load(ckpt, weights_only=False)
-        _add_new_default_fields(state["agent"], cfg.cql)
+        if critic:
+            _add_new_default_fields(state["agent"], cfg.cql)
         agent.load_state_dict(state["agent"])
         rng.bit_generator.state = state["np_rng"]
         torch.set_rng_state(state["torch_rng"])
