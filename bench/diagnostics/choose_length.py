@@ -1,0 +1,132 @@
+"""Choose a profile's length from measured curves: the shortest at which final scores are stable.
+
+    .venv/bin/python bench/diagnostics/choose_length.py \\
+        --group no-sharing=ns-std,ns-std-s1 --group cuds=cuds-std,cuds-std-s1 \\
+        [--scored 3] [--every 5000] [--tol 15] [--lookahead 20000] [--json out.json]
+
+Issue 11 asks for "the shortest length at which the scores of the final checkpoints are stable",
+scored as the protocol scores (the final ``--scored`` checkpoints, 10 episodes per task each).
+Inputs are the JSONL logs of `cql_screen.py` or `curve.py` (``docs/diagnostics/data/<name>.jsonl``;
+any record with ``step`` and ``success: {task: [bool, ...]}``); a group is one method's runs, one
+per seed.
+
+For a group g, task t and candidate length L (a multiple of ``--every``), S_g,t(L) is the mean
+over the group's runs of the success rate (percent) over the checkpoints L - (scored-1)*every, ...,
+L: what the protocol would report at length L. L is *stable* when, for every later L' up to the
+end of the shortest curve, |S_g,t(L') - S_g,t(L)| <= ``--tol`` for every group and task, and at
+least ``--lookahead`` updates of curve follow L (a length at the end of a curve is stable only
+trivially). The chosen length is the shortest stable L. The tolerance is a choice: with 3
+checkpoints x 10 episodes per seed, a rate near 50% has a standard error of ~9 points per seed
+(binomial), ~6.5 over 2 seeds, so 15 points is a little over 2 standard errors.
+
+Prints the matrix of max deviations (per group, over its tasks) for every candidate L and the
+choice; ``--json`` writes the same numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA_DIR = ROOT / "docs" / "diagnostics" / "data"
+
+
+def success_by_step(name: str) -> dict[int, dict[str, list[bool]]]:
+    """step -> {task: successes} of one log (the first record of a step wins: a resumed run
+    writes the same deterministic record again)."""
+    path = DATA_DIR / f"{name}.jsonl"
+    if not path.exists():
+        raise SystemExit(f"{path}: no such log")
+    out: dict[int, dict[str, list[bool]]] = {}
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError as e:
+            raise SystemExit(f"{path}:{n}: not JSON ({e})") from None
+        if "success" in rec and "step" in rec and rec["step"] not in out:
+            out[int(rec["step"])] = rec["success"]
+    return out
+
+
+def scores(curves: list[dict[int, dict[str, list[bool]]]], every: int, scored: int,
+           lengths: list[int]) -> dict[str, dict[int, float]]:
+    """task -> {L: S(L)}: the mean over runs of the success rate over the final `scored`
+    checkpoints at length L."""
+    tasks = list(curves[0][min(curves[0])])  # the suite's order, as the logs write it
+    out: dict[str, dict[int, float]] = {t: {} for t in tasks}
+    for t in tasks:
+        for L in lengths:
+            steps = [L - k * every for k in range(scored)]
+            per_run = [100.0 * np.mean([s for st in steps for s in c[st][t]]) for c in curves]
+            out[t][L] = float(np.mean(per_run))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog=__doc__.split("\n\n", 1)[1])
+    ap.add_argument("--group", action="append", required=True, metavar="NAME=RUN,RUN",
+                    help="one method's runs (one per seed), repeatable")
+    ap.add_argument("--every", type=int, default=5000, help="checkpoint spacing (updates)")
+    ap.add_argument("--scored", type=int, default=3, help="final checkpoints scored")
+    ap.add_argument("--tol", type=float, default=15.0, help="stability tolerance (points)")
+    ap.add_argument("--lookahead", type=int, default=20000,
+                    help="updates of curve that must follow a stable length")
+    ap.add_argument("--json", type=Path, help="write the matrix and the choice here")
+    args = ap.parse_args()
+
+    groups: dict[str, list[dict[int, dict[str, list[bool]]]]] = {}
+    for g in args.group:
+        name, _, runs = g.partition("=")
+        if not runs:
+            ap.error(f"--group {g!r}: expected NAME=RUN[,RUN...]")
+        groups[name] = [success_by_step(r) for r in runs.split(",")]
+    end = min(max(c) for cs in groups.values() for c in cs)
+    first = args.every * args.scored
+    lengths = list(range(first, end + 1, args.every))
+    for name, cs in groups.items():
+        for c in cs:
+            missing = [L for L in lengths if L not in c]
+            if missing:
+                raise SystemExit(f"group {name}: a run has no evaluation at {missing[:5]}")
+    table = {name: scores(cs, args.every, args.scored, lengths) for name, cs in groups.items()}
+    # deviation[g][L] = max over tasks and L' >= L of |S(L') - S(L)|
+    deviation = {g: {L: max(abs(s[t][L2] - s[t][L]) for t in s for L2 in lengths if L2 >= L)
+                     for L in lengths} for g, s in table.items()}
+    candidates = [L for L in lengths if end - L >= args.lookahead]
+    stable = [L for L in candidates if all(deviation[g][L] <= args.tol for g in deviation)]
+    chosen = stable[0] if stable else None
+
+    print(f"curves end at {end:,} updates; scored: final {args.scored} checkpoints, every "
+          f"{args.every:,}; tolerance {args.tol:g} points; lookahead {args.lookahead:,}\n")
+    print("| length | " + " | ".join(f"{g} max dev" for g in groups) + " | stable |")
+    print("|---|" + "---|" * (len(groups) + 1))
+    for L in lengths:
+        mark = "yes" if L in stable else ("-" if L not in candidates else "no")
+        print(f"| {L:,} | " + " | ".join(f"{deviation[g][L]:.1f}" for g in groups)
+              + f" | {mark} |")
+    print("\nS(L) per group and task (percent, mean over runs):")
+    for g, s in table.items():
+        for t, row in s.items():
+            print(f"  {g:14s} {t:14s} " + " ".join(f"{row[L]:5.1f}" for L in lengths))
+    print(f"\nchosen length: {chosen:,}" if chosen else "\nno stable length within these curves")
+    if args.json:
+        out = {"groups": {g: g_runs.split(",") for g, _, g_runs in
+                          (x.partition("=") for x in args.group)},
+               "every": args.every, "scored": args.scored, "tol": args.tol,
+               "lookahead": args.lookahead, "end": end, "scores": table,
+               "deviation": deviation, "stable": stable, "chosen": chosen}
+        tmp = args.json.with_suffix(args.json.suffix + ".tmp")
+        tmp.write_text(json.dumps(out, indent=1) + "\n")
+        tmp.replace(args.json)
+
+
+if __name__ == "__main__":
+    main()
