@@ -18,16 +18,7 @@ HERE = Path(__file__).parent
 REPO = HERE.parent.parent
 
 
-def _strip(result):
-    d = result.model_dump()
-    for key in ("wall_time_s", "started_at", "finished_at"):
-        d.pop(key)
-    for c in d["checkpoints"]:
-        c.pop("wall_time_s")
-    return d
-
-
-def test_killed_run_resumes_to_identical_result(tmp_path):
+def test_killed_run_resumes_to_identical_result(tmp_path, timeless):
     (spec,) = plan("smoke", ["toy"], ["sleepy_method:make"], seeds=[0])
     results, work = tmp_path / "results", tmp_path / "work"
     ckpt = spec.result_path(work).with_suffix(".pt")
@@ -57,10 +48,10 @@ def test_killed_run_resumes_to_identical_result(tmp_path):
     resumed = load_result(run(spec, results, work, threads=1))
     assert not ckpt.exists()
     fresh = load_result(run(spec, tmp_path / "fresh", tmp_path / "fresh_work", threads=1))
-    assert _strip(resumed) == _strip(fresh)
+    assert timeless(resumed) == timeless(fresh)
 
 
-def test_checkpoint_of_another_protocol_or_config_is_not_resumed(tmp_path):
+def test_checkpoint_of_another_protocol_or_config_is_not_resumed(tmp_path, timeless):
     (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[1])
     fresh = load_result(run(spec, tmp_path / "fresh", tmp_path / "w0", threads=1))
     work = tmp_path / "work"
@@ -68,7 +59,7 @@ def test_checkpoint_of_another_protocol_or_config_is_not_resumed(tmp_path):
     ckpt.parent.mkdir(parents=True)
     torch.save({"protocol_hash": "0" * 16, "config_hash": "0" * 16, "step": 30}, ckpt)
     again = load_result(run(spec, tmp_path / "again", work, threads=1))
-    assert _strip(again) == _strip(fresh)
+    assert timeless(again) == timeless(fresh)
 
 
 class _Payload:
@@ -83,7 +74,7 @@ class _Payload:
 
 @pytest.mark.parametrize("damage", ["truncated", "foreign", "unrestorable", "code"])
 def test_a_checkpoint_that_cannot_be_used_is_set_aside_and_the_run_starts_over(
-        tmp_path, damage, capsys):
+        tmp_path, damage, capsys, timeless):
     from benchmark.agent import config_hash, load_method, run_config
     from benchmark.protocol import get
 
@@ -103,7 +94,7 @@ def test_a_checkpoint_that_cannot_be_used_is_set_aside_and_the_run_starts_over(
         torch.save({"protocol_hash": get(spec.suite, spec.profile).hash,
                     "config_hash": config_hash(cfg), "step": 20, "agent": {"policy": {}}}, ckpt)
     again = load_result(run(spec, tmp_path / "again", work, threads=1))
-    assert _strip(again) == _strip(fresh)
+    assert timeless(again) == timeless(fresh)
     assert ckpt.with_name(ckpt.name + ".unusable").exists()
     assert "the run starts over" in capsys.readouterr().err
     assert not (tmp_path / "ran").exists()  # the file's code never ran
