@@ -2,7 +2,8 @@
 
     .venv/bin/python bench/diagnostics/choose_length.py \\
         --group no-sharing=ns-std,ns-std-s1 --group cuds=cuds-std,cuds-std-s1 \\
-        [--scored 3] [--every 5000] [--tol 15] [--lookahead 20000] [--json out.json]
+        [--scored 3] [--every 5000] [--tol 15] [--lookahead 20000] [--json out.json] \\
+        [--data docs/diagnostics/data]
 
 Issue 11 asks for "the shortest length at which the scores of the final checkpoints are stable",
 scored as the protocol scores (the final ``--scored`` checkpoints, 10 episodes per task each).
@@ -35,10 +36,10 @@ ROOT = Path(__file__).resolve().parents[2]
 DATA_DIR = ROOT / "docs" / "diagnostics" / "data"
 
 
-def success_by_step(name: str) -> dict[int, dict[str, list[bool]]]:
+def success_by_step(name: str, data_dir: Path = DATA_DIR) -> dict[int, dict[str, list[bool]]]:
     """step -> {task: successes} of one log (the first record of a step wins: a resumed run
     writes the same deterministic record again)."""
-    path = DATA_DIR / f"{name}.jsonl"
+    path = data_dir / f"{name}.jsonl"
     if not path.exists():
         raise SystemExit(f"{path}: no such log")
     out: dict[int, dict[str, list[bool]]] = {}
@@ -80,6 +81,7 @@ def main() -> None:
     ap.add_argument("--lookahead", type=int, default=20000,
                     help="updates of curve that must follow a stable length")
     ap.add_argument("--json", type=Path, help="write the matrix and the choice here")
+    ap.add_argument("--data", type=Path, default=DATA_DIR, help="folder of the JSONL logs")
     args = ap.parse_args()
 
     groups: dict[str, list[dict[int, dict[str, list[bool]]]]] = {}
@@ -87,7 +89,7 @@ def main() -> None:
         name, _, runs = g.partition("=")
         if not runs:
             ap.error(f"--group {g!r}: expected NAME=RUN[,RUN...]")
-        groups[name] = [success_by_step(r) for r in runs.split(",")]
+        groups[name] = [success_by_step(r, args.data) for r in runs.split(",")]
     end = min(max(c) for cs in groups.values() for c in cs)
     first = args.every * args.scored
     lengths = list(range(first, end + 1, args.every))

@@ -1,0 +1,52 @@
+"""bench/diagnostics/choose_length.py: the shortest length whose final-3 scores stay put."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+TASKS = ("a", "b")
+
+
+def _log(folder: Path, name: str, rates: dict[int, tuple[int, int]]) -> None:
+    """A screen log: at each step, successes out of 10 for tasks a and b."""
+    lines = [{"event": "start", "name": name}]
+    for step, (a, b) in rates.items():
+        lines.append({"event": "eval", "step": step,
+                      "success": {"a": [True] * a + [False] * (10 - a),
+                                  "b": [True] * b + [False] * (10 - b)}})
+    lines.append({"event": "eval", "step": 5000, "success": {"a": [False] * 10,
+                                                            "b": [False] * 10}})  # repeat: ignored
+    (folder / f"{name}.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
+
+
+def _choose(folder: Path, *groups: str, tol: float = 15) -> dict:
+    out = folder / "choice.json"
+    subprocess.run([sys.executable, str(ROOT / "bench" / "diagnostics" / "choose_length.py"),
+                    *[x for g in groups for x in ("--group", g)], "--tol", str(tol),
+                    "--data", str(folder), "--json", str(out)],
+                   check=True, capture_output=True, timeout=60)
+    return json.loads(out.read_text())
+
+
+def test_the_first_length_after_which_scores_stay_within_the_tolerance(tmp_path):
+    steps = range(5000, 80001, 5000)
+    # seed 0 climbs to 8/10 on task a by 30k and stays; task b flat at 2/10
+    _log(tmp_path, "s0", {s: (min(8, s // 5000 * 2), 2) for s in steps})
+    _log(tmp_path, "s1", {s: (8 if s >= 30000 else 0, 2) for s in steps})
+    got = _choose(tmp_path, "m=s0,s1")
+    # S(15k) on task a = mean over seeds of the rate over 5k, 10k, 15k: s0 (2+4+6)/30, s1 0
+    assert abs(got["scores"]["m"]["a"]["15000"] - 100 * (12 / 30) / 2) < 1e-9
+    # at 35k s1's window (25k, 30k, 35k) is 0, 8, 8: S = (80 + 53.3) / 2, 13.3 below the plateau
+    assert abs(got["deviation"]["m"]["35000"] - 40 / 3) < 1e-9
+    assert got["chosen"] == 35000  # within 15 points of every later score
+    assert 80000 not in got["stable"]  # no lookahead at the end of the curves
+    assert _choose(tmp_path, "m=s0,s1", tol=10)["chosen"] == 40000  # the plateau's first window
+
+
+def test_a_curve_that_keeps_swinging_has_no_stable_length(tmp_path):
+    steps = range(5000, 60001, 5000)
+    _log(tmp_path, "s0", {s: (10 if (s // 5000) % 6 < 3 else 0, 5) for s in steps})
+    assert _choose(tmp_path, "m=s0")["chosen"] is None
+    assert _choose(tmp_path, "m=s0", tol=100)["chosen"] == 15000
