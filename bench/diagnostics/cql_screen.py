@@ -211,7 +211,9 @@ def run_one(entry: dict) -> None:
     shift = tuple(float(x) for x in shift) if shift else None
     # JSON lists are the config's tuples (hidden_dims), so a resumed state's config matches.
     overrides = {k: tuple(v) if isinstance(v, list) else v for k, v in entry.get("set", {}).items()}
-    critic = method_name != "bc"  # BC (a learning curve beside the CQL family's) has no critic
+    m = load_method(METHODS.get(method_name, method_name))
+    base = run_config(m, "doordrawer", "cpu")
+    critic = hasattr(base, "cql")  # BC (a learning curve beside the CQL family's) has none
     if critic:
         overrides.setdefault("critic_matmul_dtype", entry.get("dtype", "float32"))
     log = Log(DATA_DIR / f"{name}.jsonl")
@@ -231,8 +233,6 @@ def run_one(entry: dict) -> None:
         p = dataclasses.replace(p, dataset_id=entry["dataset"])
     if entry.get("episodes"):
         p = dataclasses.replace(p, eval_episodes=int(entry["episodes"]))
-    m = load_method(METHODS.get(method_name, method_name))
-    base = run_config(m, "doordrawer", "cpu")
     cfg = (dataclasses.replace(base, cql=dataclasses.replace(base.cql, **overrides)) if critic
            else dataclasses.replace(base, **overrides))
     data = load_data(m, p, None)[0]
