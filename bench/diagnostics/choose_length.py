@@ -31,28 +31,16 @@ import json
 from pathlib import Path
 
 import numpy as np
+from cql_report import load  # this folder is on sys.path when a script here runs
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA_DIR = ROOT / "docs" / "diagnostics" / "data"
 
 
 def success_by_step(name: str, data_dir: Path = DATA_DIR) -> dict[int, dict[str, list[bool]]]:
-    """step -> {task: successes} of one log (the first record of a step wins: a resumed run
-    writes the same deterministic record again)."""
-    path = data_dir / f"{name}.jsonl"
-    if not path.exists():
-        raise SystemExit(f"{path}: no such log")
-    out: dict[int, dict[str, list[bool]]] = {}
-    for n, line in enumerate(path.read_text().splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError as e:
-            raise SystemExit(f"{path}:{n}: not JSON ({e})") from None
-        if "success" in rec and "step" in rec and rec["step"] not in out:
-            out[int(rec["step"])] = rec["success"]
-    return out
+    """step -> {task: successes} of one log (read as `cql_report.load` reads it)."""
+    return {int(r["step"]): r["success"] for r in load(name, data_dir)
+            if "success" in r and "step" in r}
 
 
 def scores(curves: list[dict[int, dict[str, list[bool]]]], every: int, scored: int,
@@ -84,12 +72,14 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=DATA_DIR, help="folder of the JSONL logs")
     args = ap.parse_args()
 
-    groups: dict[str, list[dict[int, dict[str, list[bool]]]]] = {}
+    run_names: dict[str, list[str]] = {}
     for g in args.group:
         name, _, runs = g.partition("=")
         if not runs:
             ap.error(f"--group {g!r}: expected NAME=RUN[,RUN...]")
-        groups[name] = [success_by_step(r, args.data) for r in runs.split(",")]
+        run_names[name] = runs.split(",")
+    groups = {name: [success_by_step(r, args.data) for r in runs]
+              for name, runs in run_names.items()}
     end = min(max(c) for cs in groups.values() for c in cs)
     first = args.every * args.scored
     lengths = list(range(first, end + 1, args.every))
@@ -120,9 +110,7 @@ def main() -> None:
             print(f"  {g:14s} {t:14s} " + " ".join(f"{row[L]:5.1f}" for L in lengths))
     print(f"\nchosen length: {chosen:,}" if chosen else "\nno stable length within these curves")
     if args.json:
-        out = {"groups": {g: g_runs.split(",") for g, _, g_runs in
-                          (x.partition("=") for x in args.group)},
-               "every": args.every, "scored": args.scored, "tol": args.tol,
+        out = {"groups": run_names, "every": args.every, "scored": args.scored, "tol": args.tol,
                "lookahead": args.lookahead, "end": end, "scores": table,
                "deviation": deviation, "stable": stable, "chosen": chosen}
         tmp = args.json.with_suffix(args.json.suffix + ".tmp")

@@ -22,16 +22,21 @@ TASKS = ("door-open", "door-close", "drawer-open", "drawer-close")
 SHORT = {"door-open": "DO", "door-close": "DC", "drawer-open": "WO", "drawer-close": "WC"}
 
 
-def load(name: str) -> list[dict]:
+def load(name: str, data_dir: Path = DATA_DIR) -> list[dict]:
     """Records of one run; a repeated (event, step) keeps its first record (a run resumed, or
     started twice by mistake, writes the same deterministic record again)."""
-    path = DATA_DIR / f"{name}.jsonl"
+    path = data_dir / f"{name}.jsonl"
+    if not path.exists():
+        raise SystemExit(f"{path}: no such log")
     out, seen = [], set()
-    for x in path.read_text().splitlines():
+    for n, x in enumerate(path.read_text().splitlines(), 1):
         if not x.strip():
             continue
-        r = json.loads(x)
-        key = (r["event"], r.get("step"))
+        try:
+            r = json.loads(x)
+        except json.JSONDecodeError as e:
+            raise SystemExit(f"{path}:{n}: not JSON ({e})") from None
+        key = (r.get("event"), r.get("step"))
         if key in seen:
             continue
         seen.add(key)
