@@ -93,11 +93,15 @@ def goal_success(dataset_id: str, episodes: int) -> str:
         behaviour = group.behaviours[0].to_behaviour()
         for i in range(episodes):
             roller.rollout(group.task, behaviour, 2 * (10_000 * g + i) + 1)
-    reached, unreached = roller.goal_stats["reached"], roller.goal_stats["unreached"]
-    if reached + unreached == 0:
+    stats = roller.goal_stats
+    reached, timed_out, cut = stats["reached"], stats["timed_out"], stats["cut"]
+    if reached + timed_out + cut == 0:
         return "no behaviour goals (the behaviour walks to none)"
-    return (f"{reached} of {reached + unreached} behaviour goals reached "
-            f"({reached / (reached + unreached):.1%}), {episodes} episodes per task")
+    rate = f"{reached / (reached + timed_out):.1%}" if reached + timed_out else "n/a"
+    total = episodes * len(spec.groups)
+    return (f"{reached} behaviour goals reached in {total} episodes ({reached / total:.2f} per "
+            f"episode); of the goals that had their full time, {rate} were reached ({timed_out} "
+            f"timed out); {cut} more were still being walked to when their episode ended")
 
 
 def main(argv: list[str] | None = None) -> None:
