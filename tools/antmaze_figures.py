@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 
 from benchmark import envs, paths  # noqa: E402
 from benchmark.data import get_spec, load, views  # noqa: E402
+from benchmark.envs.antmaze.env import EPISODE_STEPS  # noqa: E402
 from benchmark.envs.antmaze.maze import MAZES  # noqa: E402
 
 
@@ -86,22 +87,33 @@ def heat_map(grid: np.ndarray, maze, title: str, path: Path) -> None:
 
 
 def goal_success(dataset_id: str, episodes: int) -> str:
-    """Planner + ant success at reaching behaviour goals over `episodes` episodes per group."""
+    """Planner + ant success at reaching behaviour goals over `episodes` episodes per group.
+
+    `Roller.goal_stats` counts a goal unreached both when it timed out (``goal_steps``) and when
+    its episode ended first; where ``goal_steps`` is at least the episode's length (D4RL's 1000,
+    this data's default) no goal can time out, so every unreached goal is one cut by its
+    episode's end and says nothing about the ant: the line says so.
+    """
     spec = get_spec(dataset_id)
     roller = envs.make_roller(spec.domain)
+    limits = set()
     for g, group in enumerate(spec.groups):
         behaviour = group.behaviours[0].to_behaviour()
+        limits.add(int(behaviour.param("goal_steps", EPISODE_STEPS)))
         for i in range(episodes):
             roller.rollout(group.task, behaviour, 2 * (10_000 * g + i) + 1)
-    stats = roller.goal_stats
-    reached, timed_out, cut = stats["reached"], stats["timed_out"], stats["cut"]
-    if reached + timed_out + cut == 0:
+    reached, unreached = roller.goal_stats["reached"], roller.goal_stats["unreached"]
+    if reached + unreached == 0:
         return "no behaviour goals (the behaviour walks to none)"
-    rate = f"{reached / (reached + timed_out):.1%}" if reached + timed_out else "n/a"
     total = episodes * len(spec.groups)
-    return (f"{reached} behaviour goals reached in {total} episodes ({reached / total:.2f} per "
-            f"episode); of the goals that had their full time, {rate} were reached ({timed_out} "
-            f"timed out); {cut} more were still being walked to when their episode ended")
+    line = (f"{reached} of {reached + unreached} behaviour goals reached "
+            f"({reached / (reached + unreached):.1%}), {reached / total:.2f} per episode, "
+            f"{episodes} episodes per task")
+    if min(limits) >= EPISODE_STEPS:
+        line += (f"; a goal has {min(limits)} steps, no less than an episode, so none timed out: "
+                 f"every goal that had its full time was reached, and the {unreached} unreached "
+                 "were still being walked to when their episode ended")
+    return line
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -52,11 +52,9 @@ def test_diverse_starts_anywhere_but_the_task_goal_and_replaces_goals(roller):
                             seed)
         starts.add(MEDIUM.free_cell_of(ep.observations[0, :2]))
     assert len(starts) >= 4 and MEDIUM.goal_cells["goal-20-4"] not in starts
-    # 1000 steps with a goal timing out every 20: ~50 goals ended per episode, all counted; the
-    # goal posed at each episode's end is reached or cut, never timed out.
-    delta = {k: roller.goal_stats[k] - before[k] for k in before}
-    assert 8 * 45 <= sum(delta.values()) <= 8 * 51
-    assert delta["timed_out"] >= 8 * 40 and 1 <= delta["cut"] <= 8
+    # 1000 steps with a goal timing out every 20: ~50 goals ended per episode, all counted.
+    ended = sum(roller.goal_stats.values()) - sum(before.values())
+    assert 8 * 45 <= ended <= 8 * 51
 
 
 def test_expert_and_random_start_at_the_start_cell_unless_asked(roller):

@@ -45,11 +45,9 @@ goals, noise, random actions) come from ``np.random.default_rng(np.random.SeedSe
 ``default_rng(seed)`` itself). The reacher acts deterministically (tanh of its mean). Same seed ->
 identical episode arrays.
 
-`Roller.goal_stats` counts, since the roller was made, the behaviour goals ``reached``, those
-``timed_out`` (replaced unreached after ``goal_steps``) and those ``cut`` (still being walked to
-when the episode ended, at its step limit or at its task's reward 1): the "planner + ant success
-at reaching goals" of the dataset cards is reached / (reached + timed_out), the goals that had
-their full time; a cut goal says nothing about the ant.
+`Roller.goal_stats` counts the behaviour goals reached and the goals that ended unreached (replaced
+after ``goal_steps``, or cut by the episode's end) since the roller was made: the "planner + ant
+success at reaching goals" of the dataset cards.
 """
 
 from __future__ import annotations
@@ -107,7 +105,7 @@ class Roller:
         self.planner = WaypointPlanner(self.maze)
         self._reacher = reacher
         self._free = self.maze.free_cells()
-        self.goal_stats = {"reached": 0, "timed_out": 0, "cut": 0}
+        self.goal_stats = {"reached": 0, "unreached": 0}
 
     @property
     def reacher(self) -> GoalReacher:
@@ -203,7 +201,7 @@ class _GoalStream:
     def goal(self, xy: np.ndarray) -> np.ndarray:
         """The goal to walk to from `xy`, after replacing a goal reached or timed out."""
         if self.fixed is None and (self._arrived(xy) or self.steps >= self.goal_steps):
-            self.roller.goal_stats["reached" if self._arrived(xy) else "timed_out"] += 1
+            self.roller.goal_stats["reached" if self._arrived(xy) else "unreached"] += 1
             maze = self.roller.maze
             self.current = maze.cell_center(self.roller._draw_cell(
                 self.rng, exclude=maze.free_cell_of(xy)))
@@ -212,8 +210,8 @@ class _GoalStream:
         return self.current
 
     def finish(self, xy: np.ndarray) -> None:
-        """Count the goal posed when the episode ended: reached if the ant is at it, else cut."""
-        self.roller.goal_stats["reached" if self._arrived(xy) else "cut"] += 1
+        """Count the goal posed when the episode ended: reached if the ant stands at it."""
+        self.roller.goal_stats["reached" if self._arrived(xy) else "unreached"] += 1
 
 
 def load_published_reacher() -> GoalReacher:
