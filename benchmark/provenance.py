@@ -54,23 +54,33 @@ def code_version() -> str:
 GENERATOR_MODULES = ("data/episode.py", "data/format.py", "data/generation.py", "data/writer.py")
 
 
-@functools.cache
-def generator_version(domain: str) -> str:
-    """sha256 (16 hex digits) of the source code that generates `domain`'s data.
+#: The one module of a domain's folder that does not decide its data: the suites' protocol numbers.
+SUITES_MODULE = "suites.py"
 
-    The bytes of `GENERATOR_MODULES` and of every ``.py`` file of the domain's folder, in sorted
-    order. It, the spec and the package versions decide a dataset's bytes on one platform, so
-    shards record it instead of the git state: regenerating at another commit, or in a checkout
-    with unrelated changes, gives the same bytes.
-    """
+
+def generator_files(domain: str) -> list[Path]:
+    """The source files whose bytes `generator_version` hashes, in hashing order."""
     from benchmark import envs
 
     root = Path(benchmark.__file__).resolve().parent
     module = envs.get(domain).env_entry_point.partition(":")[0]
     folder = Path(importlib.import_module(module.rpartition(".")[0]).__file__).parent
-    files = [root / m for m in GENERATOR_MODULES] + sorted(folder.glob("*.py"))
+    return [root / m for m in GENERATOR_MODULES] + sorted(
+        f for f in folder.glob("*.py") if f.name != SUITES_MODULE)
+
+
+@functools.cache
+def generator_version(domain: str) -> str:
+    """sha256 (16 hex digits) of the source code that generates `domain`'s data.
+
+    The bytes of `GENERATOR_MODULES` and of every ``.py`` file of the domain's folder but
+    `SUITES_MODULE` (`generator_files`), in sorted order. It, the spec and the package versions
+    decide a dataset's bytes on one platform, so shards record it instead of the git state:
+    regenerating at another commit, in a checkout with unrelated changes, or after a suite's
+    protocol numbers changed, gives the same bytes.
+    """
     digest = hashlib.sha256()
-    for path in files:
+    for path in generator_files(domain):
         digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
 

@@ -23,3 +23,21 @@ def test_changed_generator_code_is_a_different_generator(monkeypatch):
         assert provenance.generator_version("toy") != before
     finally:
         provenance.generator_version.cache_clear()
+
+
+def test_a_suites_protocol_numbers_are_not_generator_code():
+    """Choosing a profile's numbers (e.g. a cpu length) must not change what data regenerate to:
+    every domain keeps its suites in ``suites.py``, outside the hashed files, and the hashed
+    files hold its env and roller."""
+    from benchmark import envs
+
+    for domain in envs.domains():
+        name = domain.name
+        files = provenance.generator_files(name)
+        modules = {domain.env_entry_point.partition(":")[0], domain.roller.partition(":")[0]}
+        for module in modules:
+            assert any(f.name == module.rpartition(".")[2] + ".py" for f in files), (name, module)
+        assert all(f.name != provenance.SUITES_MODULE for f in files)
+        for f in files:
+            assert "Settings(" not in f.read_text(), f"{f}: protocol numbers in {name}'s generator"
+        assert (files[-1].parent / provenance.SUITES_MODULE).is_file(), name

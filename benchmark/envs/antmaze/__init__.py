@@ -15,19 +15,7 @@ start cell. The pieces:
 - ``env.py``: the multi-task maze env (tasks, observation, reward, endings, reset);
 - ``policies.py``: the roller, planner + reacher with D4RL's goal resampling and action noise.
 
-Protocol numbers of the suites (`benchmark.protocol` has the rules every suite shares):
-    ``paper``: data-sharing paper, Table 1 caption: 6 seeds, mean +- 95% CI. Its training
-        length, checkpointing and episode count are not in the paper text, so we DECIDE 500k
-        steps as for door/drawer, a checkpoint every 50k (an AntMaze evaluation is up to 1000
-        steps per episode, 5x door/drawer's), the final checkpoint scored, 10 episodes per task.
-        With the CQL AntMaze settings of baselines/configs/antmaze-*-paper.toml.
-    ``cpu``: PROVISIONAL, not yet chosen from measured curves (issue 14 asks for that): 100k
-        steps (the CQL AntMaze settings spend the first 40k on behaviour cloning), a checkpoint
-        every 10k, the final 3 scored, 10 episodes per task, with
-        baselines/configs/antmaze-*-cpu.toml.
-    ``smoke``: 200 steps on the tiny datasets, one checkpoint, one episode per task, one seed:
-        plumbing only, and cheap (an episode may last 1000 steps: the large maze's 7 tasks cost
-        7,000 simulator steps per evaluation), since `make reproduce-tables` retrains it.
+The suites and their protocol numbers are in ``suites.py``.
 
 Datasets: ``antmaze/medium-v1`` and ``antmaze/large-v1`` (the D4RL-style data; generating them
 needs the trained reacher) and the tiny ``antmaze/medium-tiny-v1`` / ``antmaze/large-tiny-v1``
@@ -41,36 +29,12 @@ from __future__ import annotations
 
 from benchmark.envs import Domain, TaskIndicator, register
 from benchmark.envs.antmaze.maze import LARGE, MEDIUM, Maze
-from benchmark.protocol import Settings, Suite
+from benchmark.envs.antmaze.suites import suite
 
 EPISODE_STEPS = 1000
 """Steps after which an episode is truncated (D4RL's AntMaze timeout; the paper's maximum)."""
 STATE_DIM = 29
 """The ant's qpos (15, torso xy first) and qvel (14): the observation before the task id."""
-
-_DATA_SHARING = "data-sharing paper, Table 1 caption (6 seeds, 95% CI); the rest decided (module)"
-
-
-def _suite(maze: Maze) -> Suite:
-    name = f"antmaze-{maze.name}"
-    return Suite(
-        name=name, domain=name, multitask=True, dataset_id=f"antmaze/{maze.name}-v1",
-        success_examples_id=None,
-        profiles={
-            "paper": Settings(
-                images=False, train_steps=500_000, checkpoint_every=50_000, scored_checkpoints=1,
-                eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING),
-            "cpu": Settings(
-                images=False, train_steps=100_000, checkpoint_every=10_000, scored_checkpoints=3,
-                eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5),
-                source=_DATA_SHARING + "; steps reduced (cpu), provisional (module)"),
-            "smoke": Settings(
-                images=False, train_steps=200, checkpoint_every=200, scored_checkpoints=1,
-                eval_episodes=1, seeds=(0,), dataset_id=f"antmaze/{maze.name}-tiny-v1",
-                source="smoke (plumbing only)"),
-        },
-    )
-
 
 def _domain(maze: Maze, env_class: str, roller: str) -> Domain:
     name = f"antmaze-{maze.name}"
@@ -84,7 +48,7 @@ def _domain(maze: Maze, env_class: str, roller: str) -> Domain:
         task_indicator=TaskIndicator(offset=STATE_DIM, num_tasks=len(maze.tasks)),
         roller=f"benchmark.envs.antmaze.policies:{roller}",
         images=False,
-        suites=(_suite(maze),),
+        suites=(suite(maze),),
     ))
 
 
