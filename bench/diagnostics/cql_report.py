@@ -157,7 +157,9 @@ def plot(names: list[str], path: Path) -> None:
         ax.set_xlabel("updates")
         ax.grid(alpha=0.3)
     axes[0][-1].legend(fontsize=7)
-    fig.suptitle("door/drawer seed 0: CQL settings screen (bench/diagnostics/cql_screen.py); "
+    seeds = sorted({r.get("seed", 0) for n in names for r in load(n) if r.get("event") == "start"})
+    fig.suptitle(f"door/drawer seed {', '.join(map(str, seeds))}: CQL settings screen "
+                 "(bench/diagnostics/cql_screen.py); "
                  "returns use each run's own reward (shifted runs: (r-0.5)*4)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
