@@ -22,6 +22,12 @@ checkpoints x 10 episodes per seed, a rate near 50% has a standard error of ~9 p
 
 Prints the matrix of max deviations (per group, over its tasks) for every candidate L and the
 choice; ``--json`` writes the same numbers.
+
+``--rule`` applies issue 11's rule, fixed before the two-seed curves were in
+(docs/diagnostics/cql-doordrawer.md): the first of (1) the final 3 at 15 points, (2) the final 5
+at 15, (3) the final 5 at 20 that finds a stable length; else (4) the longest candidate length
+with the final 5 scored, its deviation stated. It ignores ``--scored`` and ``--tol`` and records
+the step taken (``rule_step``) beside the numbers of that step.
 """
 
 from __future__ import annotations
@@ -57,6 +63,28 @@ def scores(curves: list[dict[int, dict[str, list[bool]]]], every: int, scored: i
     return out
 
 
+RULE = ((3, 15.0), (5, 15.0), (5, 20.0))
+"""Issue 11's rule: (scored checkpoints, tolerance) tried in order; see ``--rule``."""
+
+
+def analyse(groups: dict[str, list[dict[int, dict[str, list[bool]]]]], args: argparse.Namespace,
+            end: int) -> tuple[dict, dict, list[int], list[int]]:
+    """Scores, max deviations, candidate and stable lengths at ``args.scored``/``args.tol``."""
+    lengths = list(range(args.every * args.scored, end + 1, args.every))
+    for name, cs in groups.items():
+        for c in cs:
+            missing = [L for L in lengths if L not in c]
+            if missing:
+                raise SystemExit(f"group {name}: a run has no evaluation at {missing[:5]}")
+    table = {name: scores(cs, args.every, args.scored, lengths) for name, cs in groups.items()}
+    # deviation[g][L] = max over tasks and L' >= L of |S(L') - S(L)|
+    deviation = {g: {L: max(abs(s[t][L2] - s[t][L]) for t in s for L2 in lengths if L2 >= L)
+                     for L in lengths} for g, s in table.items()}
+    candidates = [L for L in lengths if end - L >= args.lookahead]
+    stable = [L for L in candidates if all(deviation[g][L] <= args.tol for g in deviation)]
+    return table, deviation, candidates, stable
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -70,6 +98,7 @@ def main() -> None:
                     help="updates of curve that must follow a stable length")
     ap.add_argument("--json", type=Path, help="write the matrix and the choice here")
     ap.add_argument("--data", type=Path, default=DATA_DIR, help="folder of the JSONL logs")
+    ap.add_argument("--rule", action="store_true", help="apply issue 11's rule (module doc)")
     args = ap.parse_args()
 
     run_names: dict[str, list[str]] = {}
@@ -81,20 +110,17 @@ def main() -> None:
     groups = {name: [success_by_step(r, args.data) for r in runs]
               for name, runs in run_names.items()}
     end = min(max(c) for cs in groups.values() for c in cs)
-    first = args.every * args.scored
-    lengths = list(range(first, end + 1, args.every))
-    for name, cs in groups.items():
-        for c in cs:
-            missing = [L for L in lengths if L not in c]
-            if missing:
-                raise SystemExit(f"group {name}: a run has no evaluation at {missing[:5]}")
-    table = {name: scores(cs, args.every, args.scored, lengths) for name, cs in groups.items()}
-    # deviation[g][L] = max over tasks and L' >= L of |S(L') - S(L)|
-    deviation = {g: {L: max(abs(s[t][L2] - s[t][L]) for t in s for L2 in lengths if L2 >= L)
-                     for L in lengths} for g, s in table.items()}
-    candidates = [L for L in lengths if end - L >= args.lookahead]
-    stable = [L for L in candidates if all(deviation[g][L] <= args.tol for g in deviation)]
-    chosen = stable[0] if stable else None
+    steps = RULE if args.rule else ((args.scored, args.tol),)
+    for step, (args.scored, args.tol) in enumerate(steps, 1):  # noqa: B007 - read after it
+        table, deviation, candidates, stable = analyse(groups, args, end)
+        if stable:
+            break
+    else:
+        step = len(steps) + 1  # no step finds a stable length
+    lengths = sorted(next(iter(deviation.values())))
+    # The rule's step 4: the longest candidate, with the last step's scoring.
+    chosen = stable[0] if stable else (candidates[-1] if args.rule and candidates else None)
+    rule_step = step if args.rule else None
 
     print(f"curves end at {end:,} updates; scored: final {args.scored} checkpoints, every "
           f"{args.every:,}; tolerance {args.tol:g} points; lookahead {args.lookahead:,}\n")
@@ -108,11 +134,18 @@ def main() -> None:
     for g, s in table.items():
         for t, row in s.items():
             print(f"  {g:14s} {t:14s} " + " ".join(f"{row[L]:5.1f}" for L in lengths))
+    if rule_step:
+        print(f"\nrule step {rule_step}: " + (
+            f"stable at the final {args.scored}, {args.tol:g} points" if stable else
+            "no step finds a stable length; the longest candidate, max deviation "
+            + ", ".join(f"{g} {deviation[g][chosen]:.1f}" for g in deviation) if chosen else
+            "no candidate length (curves too short)"))
     print(f"\nchosen length: {chosen:,}" if chosen else "\nno stable length within these curves")
     if args.json:
         out = {"groups": run_names, "every": args.every, "scored": args.scored, "tol": args.tol,
                "lookahead": args.lookahead, "end": end, "scores": table,
-               "deviation": deviation, "stable": stable, "chosen": chosen}
+               "deviation": deviation, "stable": stable, "chosen": chosen,
+               "rule_step": rule_step}
         tmp = args.json.with_suffix(args.json.suffix + ".tmp")
         tmp.write_text(json.dumps(out, indent=1) + "\n")
         tmp.replace(args.json)

@@ -21,11 +21,11 @@ def _log(folder: Path, name: str, rates: dict[int, tuple[int, int]]) -> None:
     (folder / f"{name}.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
 
 
-def _choose(folder: Path, *groups: str, tol: float = 15) -> dict:
+def _choose(folder: Path, *groups: str, tol: float = 15, rule: bool = False) -> dict:
     out = folder / "choice.json"
     subprocess.run([sys.executable, str(ROOT / "bench" / "diagnostics" / "choose_length.py"),
                     *[x for g in groups for x in ("--group", g)], "--tol", str(tol),
-                    "--data", str(folder), "--json", str(out)],
+                    "--data", str(folder), "--json", str(out), *(["--rule"] if rule else [])],
                    check=True, capture_output=True, timeout=60)
     return json.loads(out.read_text())
 
@@ -50,3 +50,26 @@ def test_a_curve_that_keeps_swinging_has_no_stable_length(tmp_path):
     _log(tmp_path, "s0", {s: (10 if (s // 5000) % 6 < 3 else 0, 5) for s in steps})
     assert _choose(tmp_path, "m=s0")["chosen"] is None
     assert _choose(tmp_path, "m=s0", tol=100)["chosen"] == 15000
+
+
+def test_the_rule_takes_its_first_step_that_finds_a_length(tmp_path):
+    steps = range(5000, 80001, 5000)
+    _log(tmp_path, "flat", {s: (min(8, s // 5000 * 2), 2) for s in steps})
+    got = _choose(tmp_path, "m=flat", tol=0, rule=True)  # --tol is the rule's, not ours
+    assert (got["rule_step"], got["scored"], got["tol"]) == (1, 3, 15.0)
+    assert got["chosen"] == 25000  # windows of 3 from 30k on all read 8/10; 25k is 6, 8, 8
+    # Alternating 10/10 and 0/10 a checkpoint: a final-3 score swings by 33 points, a final-5
+    # one by 20 (60% or 40%), so only the third step (final 5, 20 points) finds a length.
+    _log(tmp_path, "alt", {s: (10 * ((s // 5000) % 2), 2) for s in steps})
+    got = _choose(tmp_path, "m=alt", rule=True)
+    assert (got["rule_step"], got["scored"], got["tol"]) == (3, 5, 20.0)
+    assert got["chosen"] == 25000
+
+
+def test_the_rule_falls_back_to_the_longest_candidate(tmp_path):
+    steps = range(5000, 80001, 5000)
+    # 5 checkpoints solved, 5 failed, again: every window of 3 or 5 slides between 0 and 100%
+    _log(tmp_path, "s0", {s: (10 if (s // 5000) % 10 < 5 else 0, 5) for s in steps})
+    got = _choose(tmp_path, "m=s0", rule=True)
+    assert got["stable"] == [] and got["rule_step"] == 4 and got["scored"] == 5
+    assert got["chosen"] == 60000  # 80k of curve, 20k of lookahead
