@@ -68,8 +68,8 @@ RULE = ((3, 15.0), (5, 15.0), (5, 20.0))
 
 
 def analyse(groups: dict[str, list[dict[int, dict[str, list[bool]]]]], args: argparse.Namespace,
-            end: int) -> tuple[dict, dict, list[int], list[int]]:
-    """Scores, max deviations, candidate and stable lengths at ``args.scored``/``args.tol``."""
+            end: int) -> tuple[list[int], dict, dict, list[int], list[int]]:
+    """All, candidate and stable lengths, scores and max deviations at the scoring of `args`."""
     lengths = list(range(args.every * args.scored, end + 1, args.every))
     for name, cs in groups.items():
         for c in cs:
@@ -82,7 +82,7 @@ def analyse(groups: dict[str, list[dict[int, dict[str, list[bool]]]]], args: arg
                      for L in lengths} for g, s in table.items()}
     candidates = [L for L in lengths if end - L >= args.lookahead]
     stable = [L for L in candidates if all(deviation[g][L] <= args.tol for g in deviation)]
-    return table, deviation, candidates, stable
+    return lengths, table, deviation, candidates, stable
 
 
 def main() -> None:
@@ -112,12 +112,11 @@ def main() -> None:
     end = min(max(c) for cs in groups.values() for c in cs)
     steps = RULE if args.rule else ((args.scored, args.tol),)
     for step, (args.scored, args.tol) in enumerate(steps, 1):  # noqa: B007 - read after it
-        table, deviation, candidates, stable = analyse(groups, args, end)
+        lengths, table, deviation, candidates, stable = analyse(groups, args, end)
         if stable:
             break
     else:
         step = len(steps) + 1  # no step finds a stable length
-    lengths = sorted(next(iter(deviation.values())))
     # The rule's step 4: the longest candidate, with the last step's scoring.
     chosen = stable[0] if stable else (candidates[-1] if args.rule and candidates else None)
     rule_step = step if args.rule else None
