@@ -3,7 +3,7 @@
     .venv/bin/python bench/diagnostics/choose_length.py \\
         --group no-sharing=ns-std,ns-std-s1 --group cuds=cuds-std,cuds-std-s1 \\
         [--scored 3] [--every 5000] [--tol 15] [--lookahead 20000] [--json out.json] \\
-        [--data docs/diagnostics/data]
+        [--data docs/diagnostics/data] [--rule] [--plot out.png]
 
 Issue 11 asks for "the shortest length at which the scores of the final checkpoints are stable",
 scored as the protocol scores (the final ``--scored`` checkpoints, 10 episodes per task each).
@@ -99,6 +99,7 @@ def main() -> None:
     ap.add_argument("--json", type=Path, help="write the matrix and the choice here")
     ap.add_argument("--data", type=Path, default=DATA_DIR, help="folder of the JSONL logs")
     ap.add_argument("--rule", action="store_true", help="apply issue 11's rule (module doc)")
+    ap.add_argument("--plot", type=Path, help="write a PNG of S(L) per task, one line per group")
     args = ap.parse_args()
 
     run_names: dict[str, list[str]] = {}
@@ -148,6 +149,44 @@ def main() -> None:
         tmp = args.json.with_suffix(args.json.suffix + ".tmp")
         tmp.write_text(json.dumps(out, indent=1) + "\n")
         tmp.replace(args.json)
+    if args.plot:
+        plot(table, lengths, chosen, args, run_names)
+
+
+def plot(table: dict[str, dict[str, dict[int, float]]], lengths: list[int], chosen: int | None,
+         args: argparse.Namespace, run_names: dict[str, list[str]]) -> None:
+    """S(L) per task, one line per group: what the rule reads. At the chosen length a band of
+    +- the tolerance around each group's score shows where its later scores had to stay."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = list(next(iter(table.values())))
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 3.6), squeeze=False)
+    for ax, t in zip(axes[0], tasks, strict=True):
+        for g, s in table.items():
+            ln = ax.plot(lengths, [s[t][L] for L in lengths], marker=".", label=g)
+            if chosen:
+                y = s[t][chosen]
+                ax.fill_between([chosen, lengths[-1]], y - args.tol, y + args.tol,
+                                color=ln[0].get_color(), alpha=0.12, lw=0)
+        if chosen:
+            ax.axvline(chosen, color="k", ls="--", lw=0.8)
+        ax.set_title(t)
+        ax.set_ylim(-5, 105)
+        ax.set_xlabel("length L (updates)")
+    axes[0][0].set_ylabel(f"S(L): final {args.scored} checkpoints, % (mean over runs)")
+    axes[0][-1].legend(fontsize=8)
+    seeds = ", ".join(f"{g}: {len(r)} run{'s' * (len(r) > 1)}" for g, r in run_names.items())
+    fig.suptitle(f"score at length L, final {args.scored} scored, tolerance {args.tol:g} points"
+                 + (f"; chosen {chosen:,}" if chosen else "; no length chosen") + f" ({seeds})",
+                 fontsize=10)
+    fig.tight_layout()
+    tmp = args.plot.with_name(args.plot.stem + ".tmp" + args.plot.suffix)
+    fig.savefig(tmp, dpi=90)
+    plt.close(fig)
+    tmp.replace(args.plot)
 
 
 if __name__ == "__main__":

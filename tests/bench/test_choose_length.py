@@ -73,3 +73,14 @@ def test_the_rule_falls_back_to_the_longest_candidate(tmp_path):
     got = _choose(tmp_path, "m=s0", rule=True)
     assert got["stable"] == [] and got["rule_step"] == 4 and got["scored"] == 5
     assert got["chosen"] == 60000  # 80k of curve, 20k of lookahead
+
+
+def test_the_plot_draws_what_the_rule_reads(tmp_path):
+    steps = range(5000, 80001, 5000)
+    _log(tmp_path, "s0", {s: (min(8, s // 5000 * 2), 2) for s in steps})
+    png = tmp_path / "choice.png"
+    subprocess.run([sys.executable, str(ROOT / "bench" / "diagnostics" / "choose_length.py"),
+                    "--group", "m=s0", "--data", str(tmp_path), "--rule", "--plot", str(png)],
+                   check=True, capture_output=True, timeout=120)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir() if ".tmp" in p.name] == []
