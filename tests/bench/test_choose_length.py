@@ -21,12 +21,13 @@ def _log(folder: Path, name: str, rates: dict[int, tuple[int, int]]) -> None:
     (folder / f"{name}.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
 
 
-def _choose(folder: Path, *groups: str, tol: float = 15, rule: bool = False) -> dict:
+def _choose(folder: Path, *groups: str, tol: float = 15, rule: bool = False,
+            extra: tuple[str, ...] = ()) -> dict:
     out = folder / "choice.json"
     subprocess.run([sys.executable, str(ROOT / "bench" / "diagnostics" / "choose_length.py"),
                     *[x for g in groups for x in ("--group", g)], "--tol", str(tol),
-                    "--data", str(folder), "--json", str(out), *(["--rule"] if rule else [])],
-                   check=True, capture_output=True, timeout=60)
+                    "--data", str(folder), "--json", str(out), *(["--rule"] if rule else []),
+                    *extra], check=True, capture_output=True, timeout=120)
     return json.loads(out.read_text())
 
 
@@ -79,8 +80,6 @@ def test_the_plot_draws_what_the_rule_reads(tmp_path):
     steps = range(5000, 80001, 5000)
     _log(tmp_path, "s0", {s: (min(8, s // 5000 * 2), 2) for s in steps})
     png = tmp_path / "choice.png"
-    subprocess.run([sys.executable, str(ROOT / "bench" / "diagnostics" / "choose_length.py"),
-                    "--group", "m=s0", "--data", str(tmp_path), "--rule", "--plot", str(png)],
-                   check=True, capture_output=True, timeout=120)
+    assert _choose(tmp_path, "m=s0", rule=True, extra=("--plot", str(png)))["chosen"] == 25000
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [p.name for p in tmp_path.iterdir() if ".tmp" in p.name] == []
