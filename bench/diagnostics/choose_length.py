@@ -34,12 +34,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 from cql_report import load  # this folder is on sys.path when a script here runs
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from benchmark.files import atomic_file, write_atomic  # noqa: E402
+
 DATA_DIR = ROOT / "docs" / "diagnostics" / "data"
 
 
@@ -146,9 +151,7 @@ def main() -> None:
                "lookahead": args.lookahead, "end": end, "scores": table,
                "deviation": deviation, "stable": stable, "chosen": chosen,
                "rule_step": rule_step}
-        tmp = args.json.with_suffix(args.json.suffix + ".tmp")
-        tmp.write_text(json.dumps(out, indent=1) + "\n")
-        tmp.replace(args.json)
+        write_atomic(args.json, json.dumps(out, indent=1) + "\n")
     if args.plot:
         plot(table, lengths, chosen, args, run_names)
 
@@ -183,10 +186,9 @@ def plot(table: dict[str, dict[str, dict[int, float]]], lengths: list[int], chos
                  + (f"; chosen {chosen:,}" if chosen else "; no length chosen") + f" ({seeds})",
                  fontsize=10)
     fig.tight_layout()
-    tmp = args.plot.with_name(args.plot.stem + ".tmp" + args.plot.suffix)
-    fig.savefig(tmp, dpi=90)
+    with atomic_file(args.plot) as f:
+        fig.savefig(f, format="png", dpi=90)
     plt.close(fig)
-    tmp.replace(args.plot)
 
 
 if __name__ == "__main__":

@@ -82,4 +82,4 @@ def test_the_plot_draws_what_the_rule_reads(tmp_path):
     png = tmp_path / "choice.png"
     assert _choose(tmp_path, "m=s0", rule=True, extra=("--plot", str(png)))["chosen"] == 25000
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert [p.name for p in tmp_path.iterdir() if ".tmp" in p.name] == []
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no temp left
