@@ -3,8 +3,11 @@
 A table cell says how one method scored; a finding says how two methods compare ("UDS outperforms
 No Sharing"). Each `Finding` names two methods of one suite and a relation; `compare` turns the
 per-seed average success of both into a difference of means with a Welch 95% t-interval, and
-rliable's probability of improvement over the (seeds x tasks) scores. The verdict is read off the
-interval, never off the point estimate alone:
+rliable's probability of improvement over the (seeds x tasks) scores. A finding may name a subset
+of the suite's tasks (`Finding.tasks`: "on every task" is one finding per task), and its right-hand
+side may be a level instead of a method (`Finding.level`: "near zero" is ``at_most`` 10%, with a
+one-sample t-interval of a - level). The verdict is read off the interval, never off the point
+estimate alone:
 
     greater   (a > b):   holds if low > 0; reversed if high < 0; else inconclusive
     at_least  (a >= b):  holds if low > 0; contradicted if high < 0; else consistent
@@ -38,13 +41,17 @@ class Finding:
         source: Where the paper makes it.
         suite: Suite whose results test it.
         a: Method key (registry name) on the left of `relation`.
-        b: Method key on the right.
+        b: Method key on the right; empty when the right side is `level`.
         relation: One of `RELATIONS`.
         paper_table: Section of ``paper_values.toml`` holding both methods' `paper_column`.
         margin: For ``close``: the largest difference (percentage points) still called close.
         paper_column: The published column averaged over tasks (``average``; the example-based
             Table 1 calls it ``all``).
         paper_percent: Factor from the published unit to percent (1: percent, 100: fractions).
+        tasks: The tasks compared (each seed's average over them); empty: every task of the suite,
+            and the published `paper_column`. With tasks, the published value is the mean of the
+            published task columns.
+        level: A success level in percent to compare `a` against, instead of method `b`.
     """
 
     claim: str
@@ -57,10 +64,20 @@ class Finding:
     margin: float = 10.0
     paper_column: str = "average"
     paper_percent: float = 1.0
+    tasks: tuple[str, ...] = ()
+    level: float | None = None
 
     def __post_init__(self) -> None:
         if self.relation not in RELATIONS:
             raise ValueError(f"unknown relation {self.relation!r}; expected {sorted(RELATIONS)}")
+        if (self.level is None) == (not self.b):
+            raise ValueError(f"finding {self.claim!r}: name either a method b or a level, not "
+                             f"{'both' if self.b else 'neither'}")
+
+    @property
+    def right(self) -> str:
+        """The right-hand side as shown: method b, or the level."""
+        return self.b or f"{self.level:g}%"
 
 
 _EB1 = "example-based paper, Sec. 5.1, Table 1 (multimodal Meta-World)"
@@ -68,21 +85,47 @@ _DS1 = "data-sharing paper, Sec. 5, Table 1 (Meta-World)"
 _DS3 = "data-sharing paper, Sec. 5, Table 3 (Meta-World)"
 
 
-def _eb(claim: str, b: str) -> Finding:
-    """CEBORL against `b` on the example-based paper's Table 1 (published in fractions, "all")."""
-    return Finding(claim, _EB1, "multimodal", "ceborl", b, "greater", "eb_table1",
-                   paper_column="all", paper_percent=100.0)
+def _eb(claim: str, b: str = "", *, a: str = "ceborl", relation: str = "greater",
+        tasks: tuple[str, ...] = (), level: float | None = None) -> Finding:
+    """A claim of the example-based paper's Table 1 (published in fractions, "all")."""
+    return Finding(claim, _EB1, "multimodal", a, b, relation, "eb_table1", paper_column="all",
+                   paper_percent=100.0, tasks=tasks, level=level)
 
+
+#: Tasks of the example-based paper's multimodal Table 1, and of the data-sharing paper's
+#: door/drawer ones where only a few demonstrations carry the task's label ("limited-demo": the
+#: paper's central claim is that sharing helps there).
+_MULTIMODAL = ("dial-turn", "door-open", "drawer-open", "lever-pull", "plate-slide")
+_LIMITED_DEMO = ("door-close", "drawer-open")
+#: "Near zero" and "strong", the words of the example-based paper's Sec. 5.1, as levels we DECIDE
+#: (percent success): the paper gives no number.
+NEAR_ZERO, STRONG = 10.0, 50.0
 
 #: The papers' findings: the example-based paper's Table 1 ("CEBORL ... outperforms all the
-#: baselines", Sec. 5.1) and the data-sharing paper's Meta-World ones (the door/drawer issue).
+#: baselines", Sec. 5.1, and its per-task remarks: CEBORL above RCE on every task; ORIL and BC
+#: near zero except ORIL on plate-slide; d-CQL strong on lever-pull and plate-slide only) and the
+#: data-sharing paper's Meta-World ones (the door/drawer issue).
 FINDINGS: tuple[Finding, ...] = (
     _eb("CEBORL outperforms RCE (no conservative term)", "rce-examples"),
     _eb("CEBORL outperforms ORIL (learned reward + CQL)", "oril"),
     _eb("CEBORL outperforms d-CQL (goal distance + CQL)", "d-cql"),
     _eb("CEBORL outperforms BC", "bc"),
+    *(_eb(f"CEBORL outperforms RCE on {t}", "rce-examples", tasks=(t,)) for t in _MULTIMODAL),
+    _eb("ORIL near zero except on plate-slide", a="oril", relation="at_most",
+        tasks=tuple(t for t in _MULTIMODAL if t != "plate-slide"), level=NEAR_ZERO),
+    _eb("ORIL above near zero on plate-slide", a="oril", tasks=("plate-slide",),
+        level=NEAR_ZERO),
+    _eb("BC near zero", a="bc", relation="at_most", tasks=_MULTIMODAL, level=NEAR_ZERO),
+    _eb("d-CQL strong on lever-pull and plate-slide", a="d-cql", relation="at_least",
+        tasks=("lever-pull", "plate-slide"), level=STRONG),
+    _eb("d-CQL near zero on the other tasks", a="d-cql", relation="at_most",
+        tasks=("dial-turn", "door-open", "drawer-open"), level=NEAR_ZERO),
     Finding("UDS outperforms No Sharing", _DS1, "doordrawer", "uds", "no-sharing", "greater",
             "ds_table1"),
+    Finding("UDS outperforms No Sharing on the limited-demo tasks", _DS1, "doordrawer", "uds",
+            "no-sharing", "greater", "ds_table1", tasks=_LIMITED_DEMO),
+    Finding("CUDS outperforms No Sharing on the limited-demo tasks", _DS1, "doordrawer", "cuds",
+            "no-sharing", "greater", "ds_table1", tasks=_LIMITED_DEMO),
     Finding("CUDS at least matches UDS", _DS1, "doordrawer", "cuds", "uds", "at_least",
             "ds_table1"),
     Finding("CUDS comes close to the CDS oracle (within 10 points)", _DS3, "doordrawer", "cuds",
@@ -119,6 +162,11 @@ class Comparison:
     p_improvement: stats.Interval
     seeds: tuple[int, int]
     verdict: str
+
+    @property
+    def seeds_text(self) -> str:
+        """``"a / b"`` seed counts; ``"-"`` for b when the right side is a level."""
+        return f"{self.seeds[0]} / {self.seeds[1] or '-'}"
 
 
 def verdict(relation: str, low: float, high: float, margin: float = 10.0) -> str:
@@ -160,4 +208,25 @@ def compare(a: np.ndarray, b: np.ndarray, relation: str, margin: float = 10.0) -
         low = high = float("nan")
     poi = stats.probability_of_improvement(a, b, reps=1000)
     return Comparison(float(ma.mean()), float(mb.mean()), diff, low, high, poi, (len(a), len(b)),
+                      verdict(relation, low, high, margin))
+
+
+def compare_level(a: np.ndarray, level: float, relation: str, margin: float = 10.0) -> Comparison:
+    """Compare a method's (seeds, tasks) success fractions with a level (percent).
+
+    The interval is the one-sample t-interval of (per-seed average - level); P(a > b) is rliable's
+    probability that a seed-task score exceeds the level. ``seeds`` reads (seeds of a, 0).
+    """
+    a = np.atleast_2d(np.asarray(a, float))
+    ma = 100 * a.mean(axis=1)
+    diff = float(ma.mean() - level)
+    if len(ma) >= 2 and ma.std() > 0:
+        ci = sps.ttest_1samp(ma - level, 0.0).confidence_interval(0.95)
+        low, high = float(ci.low), float(ci.high)
+    elif len(ma) >= 2:  # every seed scored the same
+        low = high = diff
+    else:
+        low = high = float("nan")
+    poi = stats.probability_of_improvement(a, np.full_like(a, level / 100), reps=1000)
+    return Comparison(float(ma.mean()), level, diff, low, high, poi, (len(a), 0),
                       verdict(relation, low, high, margin))

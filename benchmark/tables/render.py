@@ -21,7 +21,7 @@ from benchmark import paths, stats
 from benchmark import protocol as protocol_mod
 from benchmark.agent import methods
 from benchmark.results import RESULTS_ROOT
-from benchmark.tables.findings import FINDINGS, Comparison, Finding, compare
+from benchmark.tables.findings import FINDINGS, Comparison, Finding, compare, compare_level
 from benchmark.tables.scores import Collection, collect
 from benchmark.tables.specs import NOT_YET, TABLES, UNAVAILABLE, Column, TableSpec
 
@@ -296,24 +296,42 @@ def finding_rows(coll: Collection, paper: dict,
     """Each finding with our comparison (`findings.compare`) and the paper's difference."""
     rows = []
     for f in findings:
-        pa = paper.get(f.paper_table, {}).get(f.a, {}).get(f.paper_column)
-        pb = paper.get(f.paper_table, {}).get(f.b, {}).get(f.paper_column)
-        published = "-"
-        if pa is not None and pb is not None:
-            va, vb = (f.paper_percent * (v[0] if isinstance(v, list) else v) for v in (pa, pb))
-            published = f"{va:.1f} vs {vb:.1f} ({va - vb:+.1f})"
-        xa, xb = coll.suite_scores(f.suite, f.a), coll.suite_scores(f.suite, f.b)
-        missing = tuple(m for m, x in ((f.a, xa), (f.b, xb)) if x is None)
-        c = None if missing else compare(xa, xb, f.relation, f.margin)
+        published = _published(f, paper)
+        xa = coll.suite_scores(f.suite, f.a, f.tasks)
+        if f.level is not None:
+            missing = () if xa is not None else (f.a,)
+            c = None if missing else compare_level(xa, f.level, f.relation, f.margin)
+        else:
+            xb = coll.suite_scores(f.suite, f.b, f.tasks)
+            missing = tuple(m for m, x in ((f.a, xa), (f.b, xb)) if x is None)
+            c = None if missing else compare(xa, xb, f.relation, f.margin)
         rows.append(FindingRow(f, c, missing, published))
     return rows
+
+
+def _published(f: Finding, paper: dict) -> str:
+    """The published averages of a finding's two sides and their difference, or "-"."""
+    table = paper.get(f.paper_table, {})
+
+    def value(method: str) -> float | None:
+        cols = f.tasks or (f.paper_column,)
+        vs = [table.get(method, {}).get(c) for c in cols]
+        if any(v is None for v in vs):
+            return None
+        return f.paper_percent * float(np.mean([v[0] if isinstance(v, list) else v for v in vs]))
+
+    va = value(f.a)
+    vb = f.level if f.level is not None else value(f.b)
+    return "-" if va is None or vb is None else f"{va:.1f} vs {vb:.1f} ({va - vb:+.1f})"
 
 
 def findings_note(profile: str) -> str:
     """What the findings table shows, and, at the smoke profile, that it means nothing."""
     return ("Difference of the per-seed average success (a - b, percentage points) with a 95% "
             "Welch t-interval, rliable P(a > b), and the verdict the interval allows "
-            "(benchmark/tables/findings.py). Paper: the difference of the published averages."
+            "(benchmark/tables/findings.py); against a level (\"near zero\": 10%, \"strong\": "
+            "50%, our reading of the paper's words) the one-sample interval. A finding on some "
+            "tasks averages those tasks. Paper: the difference of the published averages."
             + (" Smoke results check the plumbing only: these verdicts mean nothing."
                if profile == "smoke" else ""))
 
@@ -333,7 +351,7 @@ def findings_markdown(coll: Collection, paper: dict) -> str:
             continue
         out.append(f"| {label} | {c.mean_a:.1f} vs {c.mean_b:.1f} | {c.diff:+.1f} "
                    f"[{c.low:+.1f}, {c.high:+.1f}] | {_interval(c.p_improvement)} | "
-                   f"{c.seeds[0]} / {c.seeds[1]} | {c.verdict} | {r.published} |")
+                   f"{c.seeds_text} | {c.verdict} | {r.published} |")
     return "\n".join(out)
 
 

@@ -119,9 +119,13 @@ class Collection:
         return {seed: {t: hits / n for t, (hits, n) in tasks.items()}
                 for seed, tasks in sorted(counts.items())}
 
-    def suite_scores(self, suite: str, method: str) -> np.ndarray | None:
-        """(seeds, tasks) matrix of the seeds that have every task of the suite, or None."""
-        tasks = protocol_mod.get(suite, self.profile).tasks
+    def suite_scores(self, suite: str, method: str,
+                     tasks: tuple[str, ...] = ()) -> np.ndarray | None:
+        """(seeds, tasks) matrix of the seeds that have every task of `tasks`, or None.
+
+        `tasks` defaults to every task of the suite.
+        """
+        tasks = tasks or protocol_mod.get(suite, self.profile).tasks
         rows = [[s[t] for t in tasks] for _, s in sorted(self.seed_scores(suite, method).items())
                 if all(t in s for t in tasks)]
         return np.asarray(rows) if rows else None

@@ -415,7 +415,7 @@ def findings_page(coll: Collection, paper: dict,
             '<th data-sort="text">paper</th></tr></thead><tbody>']
     for r in finding_rows(coll, paper, findings):
         f, c = r.finding, r.comparison
-        head = (f'<tr data-claim="{esc(f.claim)}" data-a="{esc(f.a)}" data-b="{esc(f.b)}" '
+        head = (f'<tr data-claim="{esc(f.claim)}" data-a="{esc(f.a)}" data-b="{esc(f.right)}" '
                 f'data-verdict="{esc(c.verdict if c else "no results")}">'
                 f'<td>{esc(f.claim)} <small>({esc(f.source)})</small></td><td>{esc(f.suite)}</td>')
         if c is None:
@@ -428,7 +428,7 @@ def findings_page(coll: Collection, paper: dict,
         body.append(head + f"<td>{c.mean_a:.1f} vs {c.mean_b:.1f}</td>"
                     + _interval_td(diff, profile, points=True)
                     + _interval_td(c.p_improvement, profile)
-                    + f"<td>{c.seeds[0]} / {c.seeds[1]}</td>"
+                    + f"<td>{c.seeds_text}</td>"
                     f'<td class="verdict">{esc(c.verdict)}</td><td>{esc(r.published)}</td></tr>')
     body.append("</tbody></table>")
     body.append(f"<h2>Aggregate statistics</h2><p>{esc(AGGREGATES_NOTE)}</p>")

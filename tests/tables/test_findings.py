@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
+from benchmark import protocol
 from benchmark.agent import methods
-from benchmark.tables.findings import FINDINGS, Finding, compare, verdict
-from benchmark.tables.render import paper_values
+from benchmark.tables.findings import FINDINGS, Finding, compare, compare_level, verdict
+from benchmark.tables.render import _published, paper_values
 
 
 @pytest.mark.parametrize("relation, low, high, expected", [
@@ -38,12 +39,44 @@ def test_one_seed_is_inconclusive_not_a_verdict():
     assert c.verdict.startswith("inconclusive") and np.isnan(c.low)
 
 
-def test_every_finding_names_registered_methods_with_published_averages():
+def test_every_finding_names_registered_methods_tasks_and_published_values():
     paper = paper_values()
     for f in FINDINGS:
-        assert f.a in methods() and f.b in methods()
-        col = f.paper_column
-        assert col in paper[f.paper_table][f.a] and col in paper[f.paper_table][f.b]
+        assert f.a in methods() and (f.b in methods() if f.level is None else not f.b)
+        assert set(f.tasks) <= set(protocol.get(f.suite, "cpu").tasks), f.claim
+        for col in f.tasks or (f.paper_column,):
+            assert col in paper[f.paper_table][f.a], (f.claim, col)
+            assert f.level is not None or col in paper[f.paper_table][f.b], (f.claim, col)
+        assert _published(f, paper) != "-", f.claim
+
+
+def test_published_values_average_the_findings_tasks():
+    paper = {"t": {"x": {"u": 0.2, "v": 0.6, "all": 0.1}, "y": {"u": [10.0, 1.0], "v": 30.0}}}
+    f = Finding("x", "s", "multimodal", "x", "", "at_most", "t", paper_percent=100.0,
+                tasks=("u", "v"), level=10.0)
+    assert _published(f, paper) == "40.0 vs 10.0 (+30.0)"
+    g = Finding("x", "s", "multimodal", "x", "y", "greater", "t", paper_column="all",
+                paper_percent=100.0)
+    assert _published(g, paper) == "-"  # y has no "all"
+
+
+def test_compare_with_a_level_is_a_one_sample_interval():
+    near_zero = np.array([[0.0, 0.0], [0.0, 0.1], [0.0, 0.0], [0.0, 0.0]])
+    c = compare_level(near_zero, 10.0, "at_most")
+    assert c.verdict == "holds" and c.high < 0 and c.mean_b == 10.0 and c.seeds_text == "4 / -"
+    assert c.diff == pytest.approx(100 * near_zero.mean() - 10.0)
+    strong = np.array([[0.8, 0.9], [1.0, 0.7], [0.9, 0.9]])
+    assert compare_level(strong, 50.0, "at_least").verdict == "holds"
+    assert compare_level(strong, 10.0, "at_most").verdict == "contradicted"
+    assert compare_level(np.array([[0.1, 0.1]]), 10.0, "at_most").verdict.startswith("inconcl")
+    assert compare_level(np.full((3, 2), 0.0), 10.0, "at_most").verdict == "holds"
+
+
+def test_a_finding_names_a_method_or_a_level_not_both():
+    with pytest.raises(ValueError, match="not both"):
+        Finding("x", "y", "multimodal", "bc", "oril", "at_most", "t", level=10.0)
+    with pytest.raises(ValueError, match="neither"):
+        Finding("x", "y", "multimodal", "bc", "", "at_most", "t")
 
 
 def test_unknown_relation_refused():
