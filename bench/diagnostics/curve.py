@@ -13,6 +13,10 @@ one JSON line per evaluation (successes per task, the mean of the update's scala
 one, updates/s, the CPU). Its numbers are curves, not results: they never enter a table.
 Resumable: the agent and RNG states are saved beside the output at every evaluation
 (``<out>.pt``); a rerun continues, and a larger ``--steps`` extends a finished curve.
+
+``--set FIELD=VALUE`` (repeatable; a dotted field reaches a nested config, VALUE is JSON) trains
+with one setting changed, for a sweep of it (issue 12's CEBORL beta): the output's name then ends
+in the settings (``...-seed0-beta0.3.jsonl``) and its start line records them.
 """
 
 from __future__ import annotations
@@ -49,7 +53,10 @@ def main() -> None:
     ap.add_argument("--eval-every", type=int, required=True)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                    help="config override, JSON value (repeatable): --set beta=0.3")
     args = ap.parse_args()
+    overrides, tag = parse_overrides(args.set)
     torch.set_num_threads(args.threads)
     keep_freed_memory()
     runs = share_training(plan(args.profile, [args.suite], [args.method], seeds=[args.seed],
@@ -57,9 +64,9 @@ def main() -> None:
     (spec,) = [r for r in runs if r.task in (None, args.task) or args.task in r.covers]
     out = args.out or (ROOT / "docs" / "diagnostics" / "data" / (
         f"curve-{args.suite}-{args.profile}-{spec.method}"
-        f"{'-' + args.task if args.task else ''}-seed{args.seed}.jsonl"))
+        f"{'-' + args.task if args.task else ''}-seed{args.seed}{tag}.jsonl"))
     ckpt = out.with_suffix(".pt")
-    s = setup(spec)
+    s = setup(spec, overrides=overrides)
     rng, agent = s.fresh()
     step, elapsed = 0, 0.0
     if ckpt.exists():
@@ -75,7 +82,8 @@ def main() -> None:
             log.write(json.dumps({"event": "start", "run": spec.key, "steps": args.steps,
                                   "eval_every": args.eval_every, "code": code_version(),
                                   "cpu": hardware().get("cpu"), "threads": args.threads,
-                                  "protocol_hash": s.protocol.hash}) + "\n")
+                                  "protocol_hash": s.protocol.hash,
+                                  "overrides": overrides}) + "\n")
         while step < args.steps:
             t0, sums = time.perf_counter(), {}
             n = min(args.eval_every, args.steps - step)
@@ -99,6 +107,27 @@ def main() -> None:
                 f"{t} {np.mean([o.success for o in v]):.2f}" for t, v in outcomes.items()),
                 flush=True)
     s.env.close()
+
+
+def parse_overrides(items: list[str]) -> tuple[dict, str]:
+    """``FIELD=VALUE`` items as a nested override table, and the file-name tag they give."""
+    table: dict = {}
+    tag = ""
+    for item in items:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"--set {item!r}: expected FIELD=VALUE (VALUE in JSON)")
+        try:
+            value = json.loads(raw)
+        except json.JSONDecodeError:
+            raise SystemExit(f"--set {item!r}: VALUE is not JSON") from None
+        *parents, leaf = key.split(".")
+        node = table
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
+        tag += f"-{key.rsplit('.', 1)[-1]}{raw}"
+    return table, tag
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ import os
 import random
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from benchmark import paths, provenance
+from benchmark import configs, paths, provenance
 from benchmark import protocol as protocol_mod
 from benchmark.agent import (
     AgentSpec,
@@ -146,11 +146,20 @@ class Setup:
     fresh: Callable[[], tuple[np.random.Generator, Any]]
 
 
-def setup(spec: RunSpec, render_mode: str | None = None) -> Setup:
-    """Load the run's data and env and say how to build its agent (`run`, `benchmark.filmstrip`)."""
+def setup(spec: RunSpec, render_mode: str | None = None,
+          overrides: Mapping[str, Any] | None = None) -> Setup:
+    """Load the run's data and env and say how to build its agent (`run`, `benchmark.filmstrip`).
+
+    `overrides` (nested field -> value, checked as an override file's are) change the run's
+    config on top of its suite and profile file: for diagnostics that train outside the protocol
+    (a sweep of one setting), never for a result.
+    """
     protocol = protocol_mod.get(spec.suite, spec.profile)
     method = load_method(spec.target)
     config = run_config(method, spec.suite, spec.profile)
+    if overrides:
+        config = configs.build(type(config), (configs.to_dict(config), f"{spec.key} config"),
+                               (overrides, "overrides"))
     # A shared training (spec.covers, `benchmark.runner.plan.share_training`) is told no task:
     # the method is task-agnostic, and its one agent is evaluated on every covered task.
     agent_task = None if spec.covers else spec.task

@@ -11,11 +11,13 @@ from benchmark.runner import execute, plan
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _curve(out: Path, steps: int) -> list[dict]:
-    subprocess.run([sys.executable, str(ROOT / "bench" / "diagnostics" / "curve.py"),
-                    "--suite", "toy", "--profile", "smoke", "--method", "no-sharing",
-                    "--steps", str(steps), "--eval-every", "10", "--out", str(out)],
-                   check=True, capture_output=True, timeout=300)
+def _curve(out: Path, steps: int, *extra: str, check: bool = True):
+    done = subprocess.run([sys.executable, str(ROOT / "bench" / "diagnostics" / "curve.py"),
+                           "--suite", "toy", "--profile", "smoke", "--method", "no-sharing",
+                           "--steps", str(steps), "--eval-every", "10", "--out", str(out),
+                           *extra], check=check, capture_output=True, text=True, timeout=300)
+    if not check:
+        return done
     return [json.loads(line) for line in out.read_text().splitlines()]
 
 
@@ -33,3 +35,15 @@ def test_the_curve_repeats_the_runners_evaluations_then_goes_on(tmp_path):
     assert sorted(evals) == list(range(10, max(recorded) + 30, 10))
     assert {s: evals[s] for s in recorded} == recorded  # same seeding, updates and evaluation
     assert [r["event"] for r in lines].count("start") == 1
+
+
+def test_a_setting_changed_by_set_trains_differently_and_is_recorded(tmp_path):
+    base = _curve(tmp_path / "base.jsonl", 10)
+    swept = _curve(tmp_path / "alpha.jsonl", 10, "--set", "cql.cql_alpha=5.0")
+    assert swept[0]["overrides"] == {"cql": {"cql_alpha": 5.0}} and base[0]["overrides"] == {}
+    assert swept[1]["train"] != base[1]["train"]
+    bad = _curve(tmp_path / "bad.jsonl", 10, "--set", "cql.no_such_field=1", check=False)
+    assert bad.returncode != 0 and "no_such_field" in bad.stderr
+    assert not (tmp_path / "bad.jsonl").exists()
+    bad = _curve(tmp_path / "bad.jsonl", 10, "--set", "cql.cql_alpha=five", check=False)
+    assert bad.returncode != 0 and "not JSON" in bad.stderr
