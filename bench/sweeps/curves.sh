@@ -13,6 +13,9 @@
 #   # all tasks, so give it one task: its curve holds every task's evaluations)
 #   SUITE=multimodal METHODS="ceborl rce-examples" TASKS="door-open lever-pull" EVERY=1000 \
 #     STEPS=30000 bash bench/sweeps/curves.sh
+#   # issue 12: CEBORL's beta, one setting per curve (SET: one FIELD=VALUE of curve.py --set)
+#   for b in 0.1 0.3 3.0; do SUITE=multimodal METHODS=ceborl TASKS="door-open lever-pull" \
+#     EVERY=1000 STEPS=30000 SET="beta=$b" bash bench/sweeps/curves.sh; done
 #
 # Then: python bench/diagnostics/choose_length.py --every EVERY --lookahead 30000 \
 #   --group no-sharing=curve-antmaze-medium-cpu-no-sharing-seed0,... (one group per method)
@@ -26,7 +29,7 @@ for seed in ${SEEDS:-0}; do
       [ "$task" != - ] && extra=(--task "$task")
       .venv/bin/python bench/diagnostics/curve.py --suite "$SUITE" --profile "${PROFILE:-cpu}" \
         --method "$method" --seed "$seed" --steps "${STEPS:-150000}" \
-        --eval-every "${EVERY:-10000}" --threads "${THREADS:-1}" "${extra[@]}"
+        --eval-every "${EVERY:-10000}" --threads "${THREADS:-1}" ${SET:+--set "$SET"} "${extra[@]}"
     done
   done
 done
