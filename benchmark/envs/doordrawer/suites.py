@@ -9,16 +9,22 @@ Protocol numbers of the suite (`benchmark.protocol` has the rules every suite sh
         checkpointing and episode count are not in the paper text (Appendix B is not in our
         copy), so we DECIDE 500k steps, checkpoint every 5k, score the final checkpoint only, 10
         episodes per task - written here, not hidden in code.
-    ``cpu``: 40k steps, checkpoint every 5k, the final 3 checkpoints scored (30k, 35k, 40k), 10
-        episodes per task each, with the cpu method configs of baselines/configs/doordrawer-cpu.toml
-        (issue 11). Why this length: on solved demo episodes the critic's early-step values are
-        still far below their discounted return at 10k-20k updates and match it from ~30k on
-        (No Sharing seed 0: drawer-open demos Q(0-49) -15.7 / +12.0 at 10k / 20k against a return
-        of 38.3; docs/diagnostics/cql-doordrawer.md), so a shorter protocol scores policies whose
-        values have not propagated (the earlier 15k protocol scored 0% on three of four tasks for
-        every CQL method). Three checkpoints, not one: adjacent checkpoints of the 15k results
-        swung 9/10 -> 4/10 and 0/10 -> 10/10 on one task. The 100k learning curves of the
-        diagnostics (in progress) decide whether 40k is where the final scores are stable.
+    ``cpu``: 80k steps, checkpoint every 5k, the final 5 checkpoints scored (60k-80k), 10
+        episodes per task each, seeds 0-2, with the cpu method configs of
+        baselines/configs/doordrawer-cpu.toml (issue 11). The length was chosen from learning
+        curves to 100k of No Sharing, UDS, CUDS (the cpu configs) and BC, two seeds each, by a
+        rule fixed before the second seed's curves were in (bench/diagnostics/choose_length.py
+        --rule; docs/diagnostics/cql-doordrawer.md): the shortest length whose final-k score
+        stays within a tolerance of the score at every later length up to 20k beyond it, for
+        every method and task, trying (final 3, 15 points), (final 5, 15), (final 5, 20) in
+        that order. The first two found no stable length up to 80k (at 80k the largest
+        deviation was 21.7 and 16 points); the third chose 80k (largest deviation 16 points,
+        CUDS). Five checkpoints, not three: the scores swing between adjacent checkpoints as
+        values collapse and recover (No Sharing seed 0's door-close: 0/10 at 35k-50k, 6-9/10
+        from 55k), and five give 50 episodes per task and seed (the example-based paper scores
+        its final 5 too). Three seeds, not the paper's six: a run costs ~2.2 h of one core here
+        (~10 updates/s in float32), 8 CQL-family methods x 3 seeds ~55 core-hours. The earlier
+        40k protocol (final 3) is no longer stable by this measure: 26-54 points.
     ``smoke``: 200 steps on ``doordrawer/multitask-tiny-v1``; plumbing only.
 """
 
@@ -36,9 +42,10 @@ SUITE = Suite(
             images=False, train_steps=500_000, checkpoint_every=5_000, scored_checkpoints=1,
             eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING),
         "cpu": Settings(
-            images=False, train_steps=40_000, checkpoint_every=5_000, scored_checkpoints=3,
-            eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5),
-            source=_DATA_SHARING + "; steps reduced (cpu)"),
+            images=False, train_steps=80_000, checkpoint_every=5_000, scored_checkpoints=5,
+            eval_episodes=10, seeds=(0, 1, 2),
+            source=_DATA_SHARING + "; steps and seeds reduced (cpu), length from curves "
+                   "(module)"),
         "smoke": Settings(
             images=False, train_steps=200, checkpoint_every=100, scored_checkpoints=1,
             eval_episodes=2, seeds=(0, 1), dataset_id="doordrawer/multitask-tiny-v1",
