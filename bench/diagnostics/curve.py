@@ -16,7 +16,8 @@ Resumable: the agent and RNG states are saved beside the output at every evaluat
 
 ``--set FIELD=VALUE`` (repeatable; a dotted field reaches a nested config, VALUE is JSON) trains
 with one setting changed, for a sweep of it (issue 12's CEBORL beta): the output's name then ends
-in the settings (``...-seed0-beta0.3.jsonl``) and its start line records them.
+in the settings (``...-seed0-beta0.3.jsonl``, ``...-seed0-encoderstandardize.jsonl``) and its
+start line records them.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import argparse
 import json
 import os
 import random
+import re
 import sys
 import time
 from pathlib import Path
@@ -126,7 +128,8 @@ def parse_overrides(items: list[str]) -> tuple[dict, str]:
         for p in parents:
             node = node.setdefault(p, {})
         node[leaf] = value
-        tag += f"-{key.rsplit('.', 1)[-1]}{raw}"
+        shown = value if isinstance(value, str) else raw
+        tag += "-" + re.sub(r"[^A-Za-z0-9._-]", "_", f"{leaf}{shown}")
     return table, tag
 
 

@@ -9,6 +9,8 @@ from benchmark.results import load_result
 from benchmark.runner import execute, plan
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "bench" / "diagnostics"))
+import curve  # noqa: E402
 
 
 def _curve(out: Path, steps: int, *extra: str, check: bool = True):
@@ -42,6 +44,8 @@ def test_a_setting_changed_by_set_trains_differently_and_is_recorded(tmp_path):
     swept = _curve(tmp_path / "alpha.jsonl", 10, "--set", "cql.cql_alpha=5.0")
     assert swept[0]["overrides"] == {"cql": {"cql_alpha": 5.0}} and base[0]["overrides"] == {}
     assert swept[1]["train"] != base[1]["train"]
+    assert curve.parse_overrides(["cql.encoder=\"standardize\"", "beta=0.3"]) == (
+        {"cql": {"encoder": "standardize"}, "beta": 0.3}, "-encoderstandardize-beta0.3")
     bad = _curve(tmp_path / "bad.jsonl", 10, "--set", "cql.no_such_field=1", check=False)
     assert bad.returncode != 0 and "no_such_field" in bad.stderr
     assert not (tmp_path / "bad.jsonl").exists()
