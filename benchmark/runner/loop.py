@@ -146,6 +146,14 @@ class Setup:
     fresh: Callable[[], tuple[np.random.Generator, Any]]
 
 
+def _report(key: str, step: int, steps: int, seconds: float, outcomes: dict) -> None:
+    """One line a checkpoint on stderr: a run of hours shows where it is, in a log too."""
+    scores = ", ".join(f"{t} {sum(o.success for o in eps)}/{len(eps)}"
+                       for t, eps in outcomes.items())
+    print(f"{key}: {step:,}/{steps:,} updates, {seconds / 60:.1f} min; {scores}",
+          file=sys.stderr, flush=True)
+
+
 def setup(spec: RunSpec, render_mode: str | None = None,
           overrides: Mapping[str, Any] | None = None) -> Setup:
     """Load the run's data and env and say how to build its agent (`run`, `benchmark.filmstrip`).
@@ -240,6 +248,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
             evals=[TaskEval(task=t, episodes=[EpisodeRecord(**vars(o)) for o in outcomes[t]])
                    for t in tasks],
         ))
+        _report(spec.key, step, protocol.train_steps, time.perf_counter() - t0, outcomes)
         _save_checkpoint(ckpt_path, {
             "run": spec.key, "protocol_hash": protocol.hash, "config_hash": config_hash(config),
             "covers": list(spec.covers),

@@ -98,3 +98,15 @@ def test_a_checkpoint_that_cannot_be_used_is_set_aside_and_the_run_starts_over(
     assert ckpt.with_name(ckpt.name + ".unusable").exists()
     assert "the run starts over" in capsys.readouterr().err
     assert not (tmp_path / "ran").exists()  # the file's code never ran
+
+
+def test_each_checkpoint_reports_where_the_run_is(tmp_path, capsys):
+    from benchmark.protocol import get
+
+    (spec,) = plan("smoke", ["toy"], ["bc"], seeds=[0])
+    run(spec, tmp_path / "results", tmp_path / "work", threads=1)
+    p = get("toy", "smoke")
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith(spec.key + ":")]
+    assert [ln.split(":")[1].split()[0] for ln in lines] == [
+        f"{s:,}/{p.train_steps:,}" for s in p.checkpoint_steps]
+    assert all(f"/{p.eval_episodes}" in ln for ln in lines)
