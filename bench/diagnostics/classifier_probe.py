@@ -1,0 +1,120 @@
+"""What a trained example-based classifier (CEBORL, RCE) says about the data: a diagnostic.
+
+    python bench/diagnostics/classifier_probe.py \\
+        docs/diagnostics/data/curve-multimodal-cpu-ceborl-door-open-seed0.jsonl [--json OUT]
+
+Reads the curve's start line (run, settings) and its agent state (``<curve>.pt``, the last
+evaluation), rebuilds the agent as `curve.py` did, and measures, with the classifier's logit
+f(s, a) = log w (w = C / (1 - C), the paper's Q), min over the critics:
+
+* ``by_time``: mean f(s, a_data) on the task's successful episodes, by steps before their first
+  success (0-9, 10-49, 50-99, 100+), against the task's failed episodes and the other tasks'
+  episodes. A classifier that learned the task ranks these: near success > far > elsewhere.
+* ``contrast``: at the first states of the task's successful episodes, f(s, a_data) - f(s, pi(s))
+  and the fraction where the data action is rated higher, and f at uniform actions: whether the
+  actor has an action to follow there.
+
+The task's success rows come from the ``labeled:<task>`` view, which the method never sees.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from benchmark.data import load  # noqa: E402
+from benchmark.files import write_atomic  # noqa: E402
+from benchmark.runner.loop import setup  # noqa: E402
+from benchmark.runner.plan import plan, share_training  # noqa: E402
+
+BINS = ((0, 10), (10, 50), (50, 100), (100, 10**9))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("curve", type=Path, help="a curve.py JSONL (its .pt beside it)")
+    ap.add_argument("--json", type=Path, help="write the measurements here")
+    ap.add_argument("--starts", type=int, default=5, help="first steps per episode for contrast")
+    args = ap.parse_args()
+    head = json.loads(args.curve.read_text().splitlines()[0])
+    profile, suite, method, task, seed = _parse_run(head["run"])
+    state = torch.load(args.curve.with_suffix(".pt"), weights_only=False)
+    runs = share_training(plan(profile, [suite], [method], seeds=[seed], tasks=[task]))
+    (spec,) = [r for r in runs if r.task in (None, task) or task in r.covers]
+    s = setup(spec, overrides=head.get("overrides") or None)
+    _, agent = s.fresh()
+    agent.load_state_dict(state["agent"])
+    s.env.close()
+    learner = agent.learner
+    data = load(s.protocol.dataset_id, f"labeled:{task}", images=False)
+    out = {"curve": str(args.curve), "step": state["step"], "task": task,
+           **probe(learner, data, task, args.starts)}
+    print(json.dumps(out, indent=1))
+    if args.json:
+        write_atomic(args.json, json.dumps(out, indent=1) + "\n")
+
+
+def _parse_run(key: str) -> tuple[str, str, str, str, int]:
+    """``cpu/multimodal/ceborl/door-open/seed0`` -> its parts."""
+    profile, suite, method, task, seed = key.split("/")
+    return profile, suite, method, task, int(seed.removeprefix("seed"))
+
+
+def probe(learner, data, task: str, starts: int) -> dict:
+    """The measurements of the module docstring."""
+    k = data.tasks.index(task)
+    reward = np.nan_to_num(np.asarray(data.rewards, float).reshape(len(data), -1)[:, 0])
+    own = data.task_ids == k
+    eps = data.episode_ids
+    first_success: dict[int, int] = {}
+    for i in np.flatnonzero(own & (reward > 0)):
+        first_success.setdefault(int(eps[i]), i)
+    f = logits(learner, data.observations, data.actions)
+    starts_of = {e: i for i, e in reversed(list(enumerate(eps)))}  # first row of each episode
+    by_time: dict[str, float] = {}
+    for lo, hi in BINS:
+        rows = [i for e, j in first_success.items() for i in range(starts_of[e], j + 1)
+                if lo <= j - i < hi]
+        by_time[f"success_{lo}-{hi if hi < 10**9 else ''}_before"] = _mean(f[rows])
+    failed = own & ~np.isin(eps, list(first_success))
+    by_time["task_failed_episodes"] = _mean(f[failed])
+    by_time["other_tasks"] = _mean(f[~own])
+    first = np.array([i for e, j in first_success.items()  # within the episode, up to success
+                      for i in range(starts_of[e], min(starts_of[e] + starts, j + 1))],
+                     dtype=np.int64)
+    if not len(first):  # no successful episode of the task in these data
+        return {"successful_episodes": 0, "by_time": by_time, "contrast": None}
+    obs = data.observations[first]
+    with torch.no_grad():
+        pi = learner.act(obs, deterministic=True)
+    f_pi = logits(learner, obs, pi)
+    rng = np.random.default_rng(0)
+    uniform = rng.uniform(-1, 1, size=(len(first), data.actions.shape[1])).astype(np.float32)
+    f_u = logits(learner, obs, uniform)
+    diff = f[first] - f_pi
+    return {"successful_episodes": len(first_success), "by_time": by_time, "contrast": {
+        "f_data": _mean(f[first]), "f_pi": _mean(f_pi), "f_uniform": _mean(f_u),
+        "diff_mean": _mean(diff), "data_higher": float((diff > 0).mean()),
+        "action_dist": float(np.linalg.norm(data.actions[first] - pi, axis=1).mean()),
+        "states": len(first)}}
+
+
+def logits(learner, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """min over critics of f(s, a) (the classifier's logit), no gradients."""
+    return learner.q_values(obs, torch.as_tensor(actions, dtype=torch.float32)).cpu().numpy()
+
+
+def _mean(x: np.ndarray) -> float:
+    return float(np.mean(x)) if len(x) else float("nan")
+
+
+if __name__ == "__main__":
+    main()
