@@ -142,7 +142,9 @@ def tables(
     out: Annotated[Path | None, typer.Option(
         help="Tables root; default: $REWARDLESS_TABLES, or leaderboard/tables in a checkout, "
              "or ./rewardless/tables.")] = None,
-    curves: Annotated[bool, typer.Option(help="Also plot learning curves (PNG).")] = True,
+    curves: Annotated[bool, typer.Option(help=(
+        "Also plot learning curves (PNG). Without, earlier curve PNGs in the output are "
+        "removed (they would not match the new tables)."))] = True,
 ) -> None:
     """Render every table of both papers from existing results only.
 
