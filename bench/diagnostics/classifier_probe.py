@@ -78,7 +78,8 @@ def probe(learner, data, task: str, starts: int) -> dict:
     for i in np.flatnonzero(own & (reward > 0)):
         first_success.setdefault(int(eps[i]), i)
     f = logits(learner, data.observations, data.actions)
-    starts_of = {e: i for i, e in reversed(list(enumerate(eps)))}  # first row of each episode
+    ids, first_rows = np.unique(eps, return_index=True)
+    starts_of = dict(zip(ids.tolist(), first_rows.tolist(), strict=True))  # episode -> first row
     by_time: dict[str, float] = {}
     for lo, hi in BINS:
         rows = [i for e, j in first_success.items() for i in range(starts_of[e], j + 1)
