@@ -13,7 +13,9 @@ task's success examples S* against the unlabeled data D, plus a conservative ter
 Terms (b), (c) and the policy step are the example-based RCE's (`baselines.rce_examples`, the
 learner `baselines.learners.rce.RCE`); CEBORL is that learner with `CEBORL.conservative`, term (a),
 below. The expectation over mu uses ``rce.cql.num_samples`` uniform actions per state (16, App.
-B.2's sample count; Eq. 10 has no logsumexp).
+B.2's sample count; Eq. 10 has no logsumexp); ``mu`` can add as many actions of the current
+policy at s, the expectation of Eq. 9 and of Prop. 2's proof (Eq. 12), where the penalised
+actions are pi's.
 
     learner: RCE + term (a)   replay: Pooled   success examples: the run's set (200, App. B.2)
 
@@ -42,8 +44,13 @@ from baselines import CONFIGS
 from baselines.components.sharing import Pooled
 from baselines.learners.rce import RCE, MultiTaskRCE
 from baselines.learners.rce import Config as RCEConfig
+from baselines.learners.cql import tanh_gaussian_sample
 from baselines.rce_examples import EXAMPLE_BASED_RCE
 from benchmark.agent import AgentSpec, method
+
+
+MU_SOURCES = ("uniform", "policy")
+"""Action sources term (a) can penalise, in the order they are sampled."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +60,10 @@ class Config:
     beta: float = 1.0
     """Weight of the conservative term (a) of Eq. 10 (not in the paper; our decision, see the
     module docstring)."""
+    mu: tuple[str, ...] = ("uniform",)
+    """Where term (a)'s penalised actions come from, ``rce.cql.num_samples`` per source and
+    state: ``uniform`` (Eq. 10's mu) and/or ``policy`` (a ~ pi(s), Eq. 9 and Prop. 2's
+    expectation)."""
     batch_size: int = 256
     """Replay rows per update, and as many success examples (App. B.2: 256)."""
     rce: RCEConfig = EXAMPLE_BASED_RCE
@@ -74,23 +85,39 @@ class CEBORL(RCE):
     """
 
     def __init__(self, observation_space: Any, act_dim: int, config: RCEConfig, seed: int,
-                 beta: float, device: str | torch.device = "cpu"):
+                 beta: float, mu: tuple[str, ...] = ("uniform",),
+                 device: str | torch.device = "cpu"):
         if config.cql.cql_alpha != 0.0:
             raise ValueError("CEBORL's conservative weight is beta; leave rce.cql.cql_alpha at 0")
         if beta < 0.0:
             raise ValueError(f"beta must be >= 0, got {beta}")
+        unknown = sorted(set(mu) - set(MU_SOURCES))
+        if not mu or unknown or len(set(mu)) != len(mu):
+            raise ValueError(f"mu must be distinct sources out of {MU_SOURCES}, got {list(mu)}")
         super().__init__(observation_space, act_dim, config, seed, device)
         self.beta = beta
+        self.mu = tuple(mu)
 
     def conservative(self, obs: Tensor, actions: Tensor, pi_obs: tuple[Tensor, Tensor],
                      pi_next: tuple[Tensor, Tensor], noise: dict[str, Tensor]
                      ) -> tuple[Tensor, Tensor, dict[str, Tensor]]:
-        """Term (a): beta (mean_j C(s, a_j ~ U) - C(s, a)) per critic, in one critic pass."""
-        f = self.critic(obs, torch.cat([actions.unsqueeze(1), noise["uniform"]], dim=1))
-        c = torch.sigmoid(f)  # (E, B, 1 + N)
+        """Term (a): beta (mean_j C(s, a_j ~ mu) - C(s, a)) per critic, in one critic pass."""
+        sampled = [actions.unsqueeze(1)]
+        if "uniform" in self.mu:
+            sampled.append(noise["uniform"])
+        if "policy" in self.mu:  # pi(s)'s actions as constants: term (a) trains the critic only
+            with torch.no_grad():
+                mean, log_std = (x.detach().unsqueeze(1) for x in pi_obs)
+                sampled.append(tanh_gaussian_sample(mean, log_std, noise["obs_eps"])[0])
+        f = self.critic(obs, torch.cat(sampled, dim=1))
+        c = torch.sigmoid(f)  # (E, B, 1 + N * |mu|)
+        n = noise["uniform"].shape[1]
+        means = {src: c[..., 1 + i * n:1 + (i + 1) * n].mean().detach()
+                 for i, src in enumerate(x for x in MU_SOURCES if x in self.mu)}
         term = (c[..., 1:].mean(-1) - c[..., 0]).mean(-1)  # (E,)
-        return f[..., 0], self.beta * term, {"critic/c_uniform_mean": c[..., 1:].mean().detach(),
-                                              "critic/conservative_gap": term.mean().detach()}
+        return f[..., 0], self.beta * term, {
+            **{f"critic/c_{src}_mean": v for src, v in means.items()},
+            "critic/conservative_gap": term.mean().detach()}
 
 
 @method(name="ceborl", config=Config, view="unlabeled", success_examples=True, configs=CONFIGS)
@@ -98,4 +125,4 @@ def make(config: Config, spec: AgentSpec) -> MultiTaskRCE:
     """Build a CEBORL agent."""
     return MultiTaskRCE(spec, config.rce, config.batch_size, Pooled.shared_fraction,
                         success_examples=True,
-                        learner=functools.partial(CEBORL, beta=config.beta))
+                        learner=functools.partial(CEBORL, beta=config.beta, mu=config.mu))

@@ -15,6 +15,7 @@ import torch
 from baselines.ceborl import CEBORL
 from baselines.components.rewards import ClassifierConfig, GoalDistance, LearnedClassifier
 from baselines.learners.cql import Config as CQLConfig
+from baselines.learners.cql import tanh_gaussian_sample
 from baselines.learners.multitask import TaskBalancedSampler, example_observations
 from baselines.learners.rce import RCE
 from baselines.learners.rce import Config as RCEConfig
@@ -115,6 +116,29 @@ def test_ceborl_is_rce_plus_term_a():
         if beta == 0.0:
             torch.testing.assert_close(loss_c, loss_r)
         rce = RCE(7, 3, SMALL_RCE, seed=0)  # a fresh generator for the next beta
+
+
+def test_ceborl_term_a_over_the_policys_actions():
+    """mu = uniform + pi(s) (Eq. 9's expectation): term (a) averages C over both sources."""
+    rce = RCE(7, 3, SMALL_RCE, seed=0)
+    ceborl = CEBORL(7, 3, SMALL_RCE, 0, beta=0.7, mu=("uniform", "policy"))
+    args = _rce_args(ceborl)
+    loss_r, _ = rce.losses(*_rce_args(rce))
+    loss_c, info = ceborl.losses(*args)
+    obs, actions, noise = args[0], args[1], args[5]
+    with torch.no_grad():
+        mean, log_std = ceborl.actor(obs)
+        a_pi, _ = tanh_gaussian_sample(mean.unsqueeze(1), log_std.unsqueeze(1), noise["obs_eps"])
+        c_data = torch.sigmoid(ceborl.critic(obs, actions.unsqueeze(1)))[..., 0]
+        c_pi = torch.sigmoid(ceborl.critic(obs, a_pi))
+        c_u = torch.sigmoid(ceborl.critic(obs, noise["uniform"]))
+        term = ((c_u.sum(-1) + c_pi.sum(-1)) / (c_u.shape[-1] + c_pi.shape[-1]) - c_data)
+    torch.testing.assert_close(loss_c - loss_r, 0.7 * term.mean(-1).sum())
+    torch.testing.assert_close(info["critic/c_policy_mean"], c_pi.mean())
+    with pytest.raises(ValueError, match="mu"):
+        CEBORL(7, 3, SMALL_RCE, 0, beta=1.0, mu=("uniform", "gaussian"))
+    with pytest.raises(ValueError, match="mu"):
+        CEBORL(7, 3, SMALL_RCE, 0, beta=1.0, mu=())
 
 
 def test_ceborl_refuses_a_second_conservative_weight():
