@@ -42,12 +42,11 @@ from torch import Tensor
 
 from baselines import CONFIGS
 from baselines.components.sharing import Pooled
+from baselines.learners.cql import tanh_gaussian_sample
 from baselines.learners.rce import RCE, MultiTaskRCE
 from baselines.learners.rce import Config as RCEConfig
-from baselines.learners.cql import tanh_gaussian_sample
 from baselines.rce_examples import EXAMPLE_BASED_RCE
 from benchmark.agent import AgentSpec, method
-
 
 MU_SOURCES = ("uniform", "policy")
 """Action sources term (a) can penalise, in the order they are sampled."""
