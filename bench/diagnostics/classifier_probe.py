@@ -12,7 +12,7 @@ f(s, a) = log w (w = C / (1 - C), the paper's Q), min over the critics:
   episodes. A classifier that learned the task ranks these: near success > far > elsewhere.
 * ``contrast``: at the first states of the task's successful episodes, f(s, a_data) - f(s, pi(s))
   and the fraction where the data action is rated higher, and f at uniform actions: whether the
-  actor has an action to follow there.
+  actor has an action to follow there; the mean data and policy action there, per dimension.
 
 The task's success rows come from the ``labeled:<task>`` view, which the method never sees.
 """
@@ -105,6 +105,8 @@ def probe(learner, data, task: str, starts: int) -> dict:
         "f_data": _mean(f[first]), "f_pi": _mean(f_pi), "f_uniform": _mean(f_u),
         "diff_mean": _mean(diff), "data_higher": float((diff > 0).mean()),
         "action_dist": float(np.linalg.norm(data.actions[first] - pi, axis=1).mean()),
+        "data_action_mean": [round(float(x), 3) for x in data.actions[first].mean(0)],
+        "pi_action_mean": [round(float(x), 3) for x in np.asarray(pi).mean(0)],
         "states": len(first)}}
 
 
