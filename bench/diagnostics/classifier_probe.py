@@ -13,6 +13,9 @@ f(s, a) = log w (w = C / (1 - C), the paper's Q), min over the critics:
 * ``contrast``: at the first states of the task's successful episodes, f(s, a_data) - f(s, pi(s))
   and the fraction where the data action is rated higher, and f at uniform actions: whether the
   actor has an action to follow there; the mean data and policy action there, per dimension.
+* ``start_actions``: mean f(s_0, a_0) at every episode's first state and action, by the task
+  that collected it (the multimodal tasks share their start states: only the action tells which
+  task an episode will do), the probed task's split into successful and failed episodes.
 
 The task's success rows come from the ``labeled:<task>`` view, which the method never sees.
 """
@@ -91,8 +94,14 @@ def probe(learner, data, task: str, starts: int) -> dict:
     first = np.array([i for e, j in first_success.items()  # within the episode, up to success
                       for i in range(starts_of[e], min(starts_of[e] + starts, j + 1))],
                      dtype=np.int64)
+    start_actions = {name: _mean(f[first_rows[data.task_ids[first_rows] == i]])
+                     for i, name in enumerate(data.tasks)}
+    ok = np.isin(ids, list(first_success))
+    start_actions[f"{task}_successful"] = _mean(f[first_rows[own[first_rows] & ok]])
+    start_actions[f"{task}_failed"] = _mean(f[first_rows[own[first_rows] & ~ok]])
     if not len(first):  # no successful episode of the task in these data
-        return {"successful_episodes": 0, "by_time": by_time, "contrast": None}
+        return {"successful_episodes": 0, "by_time": by_time, "start_actions": start_actions,
+                "contrast": None}
     obs = data.observations[first]
     with torch.no_grad():
         pi = learner.act(obs, deterministic=True)
@@ -101,7 +110,8 @@ def probe(learner, data, task: str, starts: int) -> dict:
     uniform = rng.uniform(-1, 1, size=(len(first), data.actions.shape[1])).astype(np.float32)
     f_u = logits(learner, obs, uniform)
     diff = f[first] - f_pi
-    return {"successful_episodes": len(first_success), "by_time": by_time, "contrast": {
+    return {"successful_episodes": len(first_success), "by_time": by_time,
+            "start_actions": start_actions, "contrast": {
         "f_data": _mean(f[first]), "f_pi": _mean(f_pi), "f_uniform": _mean(f_u),
         "diff_mean": _mean(diff), "data_higher": float((diff > 0).mean()),
         "action_dist": float(np.linalg.norm(data.actions[first] - pi, axis=1).mean()),

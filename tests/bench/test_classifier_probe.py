@@ -32,3 +32,7 @@ def test_the_probe_reads_a_curves_agent_and_measures_its_logits(tmp_path):
     assert 0.0 <= c["data_higher"] <= 1.0 and 0 < c["states"] <= 5 * probe["successful_episodes"]
     assert abs(c["diff_mean"] - (c["f_data"] - c["f_pi"])) < 1e-4
     assert all(isinstance(v, float) for v in (c["f_data"], c["f_pi"], c["f_uniform"]))
+    assert len(c["data_action_mean"]) == len(c["pi_action_mean"]) == 4  # Meta-World's actions
+    starts = probe["start_actions"]
+    assert set(starts) >= {"dial-turn", "plate-slide", "plate-slide_successful"}
+    assert all(isinstance(v, float) for v in starts.values())
