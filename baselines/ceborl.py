@@ -19,15 +19,26 @@ actions are pi's.
 
     learner: RCE + term (a)   replay: Pooled   success examples: the run's set (200, App. B.2)
 
-Decisions / deviations:
-- beta is not given in the paper. Default 1.0: Prop. 1 needs beta >= B with B >= p/C, and at
-  any classifier near Eq. 1's solution p = C / (1 - C), so p / C = 1 / (1 - C) > 1: beta = 1 is
-  the smallest value the proposition's condition can hold with. App. B.2's "alpha in CQL: 0.1"
-  belongs to CQL's logsumexp term (ORIL, d-CQL); whether the authors used it as beta is unknown.
-  A sweep of beta at the cpu profile is open (it needs CPU time this change did not have).
+Decisions / deviations (measured at the cpu profile, door-open, seed 0, to 10k updates;
+docs/diagnostics/ceborl-multimodal.md):
+- beta is not given in the paper. Default 0.1, App. B.2's "alpha in CQL: 0.1". Term (a) acts on
+  probabilities while the success examples weigh 1 - gamma = 0.01 (term (b)): at beta 1 term (a)
+  swamps them (10-step target, mu with pi: the success examples rated 0.36 against the data's
+  0.33 on plate-slide at 4k); at beta 0.1 they are rated 0.96-0.99 against the data's
+  0.15-0.24 on door-open. With the one-step target beta 0.1, 1 and 10 all saturate (C ~ 0.99 on
+  every input; the larger beta, the faster).
+- mu: uniform actions (Eq. 10) AND the current policy's actions at s (Eq. 9, Prop. 2's proof:
+  the penalised expectation is pi's), ``rce.cql.num_samples`` of each per state. With uniform
+  actions alone the policy's actions are rated above the data's (by 0.07 at 78% of the start
+  states of successful door-open episodes), the target at s' inflates and the actor follows the
+  extrapolation (3.25 away from the data's actions, of a possible 4).
+- RCE's public 10-step averaged target (``rce.n_step`` 10), not Eq. 3's one-step one: the
+  one-step backup has no finite fixed point once the policy's action at s' is overestimated by
+  0.01 in the logit, and saturated (mean w 96 at 5k); the 10-step average bounds the label at
+  0.951 (w 5.3 at 5k with beta 1).
 - Term (a) is on probabilities C, as written, and averaged per critic (each critic's own term).
 - The actor keeps RCE's fixed entropy coefficient 1e-4 (App. B.2: no automatic tuning; Eq. 11
-  has none) and its tanh-Gaussian policy; ``n_step`` 1, the one-step target of Eq. 3.
+  has none) and its tanh-Gaussian policy.
 - Replay rows uniform over the whole unlabeled dataset (no task split: D has no task labels).
 """
 
@@ -56,17 +67,17 @@ MU_SOURCES = ("uniform", "policy")
 class Config:
     """CEBORL hyperparameters."""
 
-    beta: float = 1.0
+    beta: float = 0.1
     """Weight of the conservative term (a) of Eq. 10 (not in the paper; our decision, see the
     module docstring)."""
-    mu: tuple[str, ...] = ("uniform",)
+    mu: tuple[str, ...] = ("uniform", "policy")
     """Where term (a)'s penalised actions come from, ``rce.cql.num_samples`` per source and
     state: ``uniform`` (Eq. 10's mu) and/or ``policy`` (a ~ pi(s), Eq. 9 and Prop. 2's
     expectation)."""
     batch_size: int = 256
     """Replay rows per update, and as many success examples (App. B.2: 256)."""
     rce: RCEConfig = EXAMPLE_BASED_RCE
-    """Recursive classification settings shared with the example-based RCE (``n_step`` 1, App.
+    """Recursive classification settings shared with the example-based RCE (``n_step`` 10, App.
     B.2's gamma, learning rates, critics, tau; ``cql.num_samples`` uniform actions for term (a);
     ``cql.cql_alpha`` must stay 0: beta is CEBORL's conservative weight)."""
 

@@ -14,9 +14,10 @@ and the policy maximises C(s, pi(s)) (Eq. 11) with RCE's fixed entropy coefficie
     learner: baselines.learners.rce (cql_alpha 0: no conservative term)   replay: Pooled
     success examples: the run's success-example set (200 per task, App. B.2)
 
-Deviations / decisions: the one-step target of Eq. 3 (``n_step`` 1), not RCE's own 10-step
-average, so this row differs from CEBORL by term (a) alone (the paper compares them "to
-determine the effect of conservatism"); replay rows uniform over the whole unlabeled dataset (the
+Deviations / decisions: RCE's own 10-step averaged target (``n_step`` 10), as CEBORL's, so this
+row differs from CEBORL by term (a) alone (the paper compares them "to determine the effect of
+conservatism"); Eq. 3's one-step target saturates offline (docs/diagnostics/
+ceborl-multimodal.md: mean w 65 at 15k on door-open, C ~ 0.98 on every input); replay rows uniform over the whole unlabeled dataset (the
 method does not know which task collected a row); batches of 256 rows plus 256 success examples.
 """
 
@@ -31,8 +32,8 @@ from baselines.learners.rce import Config as RCEConfig
 from baselines.learners.rce import MultiTaskRCE
 from benchmark.agent import AgentSpec, method
 
-EXAMPLE_BASED_RCE = RCEConfig(cql=CQLConfig(cql_alpha=0.0), n_step=1)
-"""The recursive classification of Eq. 10 (b, c): one-step target, no CQL gap; the rest App.
+EXAMPLE_BASED_RCE = RCEConfig(cql=CQLConfig(cql_alpha=0.0), n_step=10)
+"""The recursive classification of Eq. 10 (b, c): RCE's 10-step target, no CQL gap; the rest App.
 B.2 (gamma 0.99, lr 3e-4, 2 critics with min, tau 0.005) and RCE (entropy coefficient 1e-4)."""
 
 
@@ -43,7 +44,7 @@ class Config:
     batch_size: int = 256
     """Replay rows per update, and as many success examples (App. B.2: 256)."""
     rce: RCEConfig = EXAMPLE_BASED_RCE
-    """Learner settings (baselines/learners/rce.py): ``n_step`` 1 (Eq. 3), ``cql.cql_alpha`` 0
+    """Learner settings (baselines/learners/rce.py): ``n_step`` 10 (RCE), ``cql.cql_alpha`` 0
     (RCE has no conservative term), App. B.2's gamma, learning rates, critics and tau."""
 
 
