@@ -16,9 +16,10 @@ and the policy maximises C(s, pi(s)) (Eq. 11) with RCE's fixed entropy coefficie
 
 Deviations / decisions: RCE's own 10-step averaged target (``n_step`` 10), as CEBORL's, so this
 row differs from CEBORL by term (a) alone (the paper compares them "to determine the effect of
-conservatism"); Eq. 3's one-step target saturates offline (docs/diagnostics/
-ceborl-multimodal.md: mean w 65 at 15k on door-open, C ~ 0.98 on every input); replay rows uniform over the whole unlabeled dataset (the
-method does not know which task collected a row); batches of 256 rows plus 256 success examples.
+conservatism"); Eq. 3's one-step target saturates offline (mean w 65 at 15k on door-open, C ~
+0.98 on every input: docs/diagnostics/ceborl-multimodal.md); replay rows uniform over the whole
+unlabeled dataset (the method does not know which task collected a row); batches of 256 rows
+plus 256 success examples.
 """
 
 from __future__ import annotations
