@@ -114,7 +114,7 @@ def test_training_batches_are_shifted_from_the_learners_generator_and_act_never(
     monkeypatch.setattr(encoders, "random_shift", lambda *a: calls.append(1) or original(*a))
     a, b = _learner(0), _learner(0)
     assert a.update(_batch()) == b.update(_batch())  # deterministic per seed
-    assert len(calls) == 2 * 3  # s, the success examples, s' (n_step 1: no s_{t+n})
+    assert len(calls) == 2 * 4  # s, the success examples, s' and s_{t+n} (n_step 10)
     assert a.update(_batch(1)) != _learner(1).update(_batch(1))
     obs = {k: v[0].numpy() for k, v in _batch(5)["observations"].items()}  # one env observation
     state = a._generator.get_state()
