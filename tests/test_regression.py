@@ -161,10 +161,10 @@ def test_committed_bands_follow_from_their_recorded_values(committed):
 
 #: Baselines whose success band does not clear the random agent's on every task at toy/ci (the
 #: bands of seeds 0-4 in bands.json): the example-based RCE (0.0-0.2 on the right task) does not
-#: learn at this budget (CEBORL does since its 10-step target, beta 0.1 and mu with pi(s)); VICE (left 0.05-1.0), RCE (right 0.5-1.0) and ORIL
-#: (left 0.2-1.0) learn at some seeds only, so a task's band reaches 0. Their statistics' bands
-#: still catch the mutations (VICE's and RCE's are in the mutation test); making their ci
-#: configs learn reliably is open.
+#: learn at this budget (CEBORL does since its 10-step target, beta 0.1 and mu with pi(s));
+#: VICE (left 0.05-1.0), RCE (right 0.5-1.0) and ORIL (left 0.2-1.0) learn at some seeds only,
+#: so a task's band reaches 0. Their statistics' bands still catch the mutations (VICE's and
+#: RCE's are in the mutation test); making their ci configs learn reliably is open.
 NOT_YET_LEARNING = {"rce-examples", "vice", "rce", "oril"}
 
 

@@ -9,6 +9,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
+from benchmark import protocol  # noqa: E402
 from benchmark.data.episode import Behaviour  # noqa: E402
 from benchmark.envs import get as get_domain  # noqa: E402
 from benchmark.envs.multimodal import TASKS as MULTIMODAL_TASKS  # noqa: E402
@@ -21,6 +22,7 @@ from benchmark.envs.multimodal.env import (  # noqa: E402
     MultimodalEnv,
 )
 from benchmark.envs.multimodal.policies import Roller  # noqa: E402
+from benchmark.evaluate import evaluate, make_env  # noqa: E402
 
 # Per task: joint settings at the goal, just short of it, and (for the puck) relative to the goal.
 GOAL_STATES = {
@@ -95,6 +97,26 @@ def test_expert_solves_task_without_noise(roller, task):
         roller.rollout(task, Behaviour("expert"), seed).successes[:, k].any() for seed in range(10)
     ]
     assert np.mean(solved) >= 0.9, solved
+
+
+@pytest.mark.parametrize("profile", ["cpu", "smoke"])
+def test_experts_solve_the_protocols_evaluation_episodes(roller, profile):
+    """The protocol's own evaluation path (its env, reset seeds and success) is solvable: the
+    scripted experts, acting on the privileged state, succeed from every evaluation start."""
+    p = protocol.get("multimodal", profile)
+    env = make_env(p)
+    base = env.unwrapped
+    for task in p.tasks:
+        expert = roller._experts[task]
+
+        def policy(obs, t, expert=expert, task=task):
+            return np.clip(expert.get_action(base.expert_observation(task)), -1, 1)
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # Meta-World's saturated-gain warnings
+            out = evaluate(policy, env, task, p.eval_seeds[:3])
+        assert all(o.success for o in out), (task, out)
+    env.close()
 
 
 @pytest.mark.parametrize("task", MULTIMODAL_TASKS)
