@@ -91,12 +91,12 @@ class CEBORL(RCE):
         config: RCE learner settings (``cql.cql_alpha`` 0).
         seed: Seeds the learner.
         beta: Weight of term (a).
+        mu: Term (a)'s action sources, out of `MU_SOURCES`.
         device: torch device of parameters and batches.
     """
 
     def __init__(self, observation_space: Any, act_dim: int, config: RCEConfig, seed: int,
-                 beta: float, mu: tuple[str, ...] = ("uniform",),
-                 device: str | torch.device = "cpu"):
+                 beta: float, mu: tuple[str, ...], device: str | torch.device = "cpu"):
         if config.cql.cql_alpha != 0.0:
             raise ValueError("CEBORL's conservative weight is beta; leave rce.cql.cql_alpha at 0")
         if beta < 0.0:

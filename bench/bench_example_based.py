@@ -60,7 +60,7 @@ def build(name: str, batch: int) -> Callable[[], object]:
     if learner_name == "ceborl":
         config = run_config(load_method("ceborl"), "multimodal", "paper")
         rce = dataclasses.replace(config.rce, cql=_cql(config.rce.cql, size))
-        learner = CEBORL(STATE, ACT, rce, 0, beta=config.beta)
+        learner = CEBORL(STATE, ACT, rce, 0, beta=config.beta, mu=config.mu)
         b = {k: observations(batch, False, rng, "cpu") for k in
              ("observations", "next_observations", "future_observations",
               "success_observations")}

@@ -68,7 +68,7 @@ def build(name: str, batch: int, device: str) -> Callable[[], object]:
         rce = ceborl.rce if images else dataclasses.replace(
             ceborl.rce, cql=dataclasses.replace(ceborl.rce.cql, encoder="identity"))
         learner = CEBORL(IMAGES if images else STATE, ACT, rce, 0, beta=ceborl.beta,
-                         device=device)
+                         mu=ceborl.mu, device=device)
         b = {k: observations(batch, images, rng, device) for k in
              ("observations", "next_observations", "future_observations",
               "success_observations")}

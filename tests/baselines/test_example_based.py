@@ -99,7 +99,7 @@ def _rce_args(learner, seed=0, b=16, s=8, obs=7, act=3, future=None):
 def test_ceborl_is_rce_plus_term_a():
     rce = RCE(7, 3, SMALL_RCE, seed=0)
     for beta in (0.0, 0.7):
-        ceborl = CEBORL(7, 3, SMALL_RCE, 0, beta=beta)
+        ceborl = CEBORL(7, 3, SMALL_RCE, 0, beta=beta, mu=("uniform",))
         args_r, args_c = _rce_args(rce), _rce_args(ceborl)
         for x, y in zip(args_r[:5], args_c[:5], strict=True):
             assert torch.equal(x, y)
@@ -143,7 +143,8 @@ def test_ceborl_term_a_over_the_policys_actions():
 
 def test_ceborl_refuses_a_second_conservative_weight():
     with pytest.raises(ValueError, match="beta"):
-        CEBORL(7, 3, dataclasses.replace(SMALL_RCE, cql=CQLConfig(cql_alpha=0.1)), 0, beta=1.0)
+        CEBORL(7, 3, dataclasses.replace(SMALL_RCE, cql=CQLConfig(cql_alpha=0.1)), 0, beta=1.0,
+               mu=("uniform",))
 
 
 def test_one_step_target_reads_only_the_next_state():

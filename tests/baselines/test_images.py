@@ -93,7 +93,7 @@ def test_random_shift_is_a_clamped_translation_drawn_from_the_generator():
 def _learner(seed=0):
     config = dataclasses.replace(EXAMPLE_BASED_RCE, cql=dataclasses.replace(
         EXAMPLE_BASED_RCE.cql, encoder="conv", hidden_dims=(32, 32), num_samples=2))
-    return CEBORL(SPACE, 4, config, seed, beta=1.0)
+    return CEBORL(SPACE, 4, config, seed, beta=0.1, mu=("uniform", "policy"))
 
 
 def _batch(seed=0, b=8):
