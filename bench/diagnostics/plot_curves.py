@@ -13,10 +13,11 @@ repeated step (a resumed log) keeps its first record.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
+
+from cql_report import load  # this folder is on sys.path when a script here runs
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
@@ -25,18 +26,12 @@ from benchmark.files import write_atomic  # noqa: E402
 
 
 def evaluations(path: Path) -> list[dict]:
-    """The log's eval records in step order, the first of a repeated step kept."""
-    seen: dict[int, dict] = {}
-    for n, line in enumerate(path.read_text().splitlines(), 1):
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError as e:
-            raise SystemExit(f"{path}:{n}: not a JSON line ({e.msg})") from None
-        if rec.get("event") == "eval":
-            seen.setdefault(int(rec["step"]), rec)
-    if not seen:
+    """The log's eval records in step order (read as `cql_report.load` reads a log)."""
+    evals = sorted((r for r in load(path.stem, path.parent) if r.get("event") == "eval"),
+                   key=lambda r: r["step"])
+    if not evals:
         raise SystemExit(f"{path}: no evaluation records (is it a curve.py log?)")
-    return [seen[s] for s in sorted(seen)]
+    return evals
 
 
 def plot(paths: list[Path], out: Path, scalars: list[str], title: str | None = None) -> None:
@@ -92,9 +87,6 @@ def main() -> None:
                     help="comma-separated train scalars, one panel each")
     ap.add_argument("--title", default=None)
     args = ap.parse_args()
-    for p in args.curves:
-        if not p.exists():
-            raise SystemExit(f"{p}: no such log")
     plot(args.curves, args.out, [s for s in args.scalars.split(",") if s], args.title)
     print(f"wrote {args.out}")
 

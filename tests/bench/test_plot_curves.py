@@ -31,5 +31,5 @@ def test_plots_two_logs_and_names_a_broken_one(tmp_path):
     bad.write_text(a.read_text() + "{not json\n")
     run = subprocess.run([sys.executable, str(SCRIPT), str(bad), "--out", str(out)],
                          capture_output=True, text=True, timeout=300)
-    assert run.returncode != 0 and f"{bad}:5: not a JSON line" in run.stderr
+    assert run.returncode != 0 and f"{bad}:5: not JSON" in run.stderr
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"  # the earlier plot is left whole
