@@ -12,7 +12,10 @@ protocol's data, config, seeding and agent) for ``--steps`` updates, evaluates e
 one JSON line per evaluation (successes per task, the mean of the update's scalars since the last
 one, updates/s, the CPU). Its numbers are curves, not results: they never enter a table.
 Resumable: the agent and RNG states are saved beside the output at every evaluation
-(``<out>.pt``); a rerun continues, and a larger ``--steps`` extends a finished curve.
+(``<out>.pt``); a rerun continues, and a larger ``--steps`` extends a finished curve. The state
+records the protocol's and the config's hashes: a rerun whose protocol or config differs (a
+changed default, another ``--set``) stops with an error naming the file instead of appending
+another training to it (a state saved before the hashes were recorded is continued as it is).
 
 ``--set FIELD=VALUE`` (repeatable; a dotted field reaches a nested config, VALUE is JSON) trains
 with one setting changed, for a sweep of it (issue 12's CEBORL beta): the output's name then ends
@@ -37,6 +40,7 @@ import torch
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
+from benchmark.agent import config_hash  # noqa: E402
 from benchmark.evaluate import evaluate_protocol  # noqa: E402
 from benchmark.processes import keep_freed_memory  # noqa: E402
 from benchmark.provenance import code_version, hardware  # noqa: E402
@@ -69,10 +73,17 @@ def main() -> None:
         f"{'-' + args.task if args.task else ''}-seed{args.seed}{tag}.jsonl"))
     ckpt = out.with_suffix(".pt")
     s = setup(spec, overrides=overrides)
+    hashes = {"protocol_hash": s.protocol.hash, "config_hash": config_hash(s.config)}
     rng, agent = s.fresh()
     step, elapsed = 0, 0.0
     if ckpt.exists():
         state = torch.load(ckpt, weights_only=False)
+        for key, now in hashes.items():
+            if state.get(key, now) != now:
+                raise SystemExit(
+                    f"{ckpt}: this curve was trained with {key.split('_')[0]} {state[key]}, "
+                    f"this run's is {now} (a changed default or --set); not appending to "
+                    f"{out.name}: give --out a new file, or remove both to start over")
         agent.load_state_dict(state["agent"])
         rng.bit_generator.state = state["np_rng"]
         torch.set_rng_state(state["torch_rng"])
@@ -84,8 +95,7 @@ def main() -> None:
             log.write(json.dumps({"event": "start", "run": spec.key, "steps": args.steps,
                                   "eval_every": args.eval_every, "code": code_version(),
                                   "cpu": hardware().get("cpu"), "threads": args.threads,
-                                  "protocol_hash": s.protocol.hash,
-                                  "overrides": overrides}) + "\n")
+                                  **hashes, "overrides": overrides}) + "\n")
         while step < args.steps:
             t0, sums = time.perf_counter(), {}
             n = min(args.eval_every, args.steps - step)
@@ -103,7 +113,7 @@ def main() -> None:
             tmp = ckpt.with_name(f".{ckpt.name}.{os.getpid()}.tmp")
             torch.save({"agent": agent.state_dict(), "np_rng": rng.bit_generator.state,
                         "torch_rng": torch.get_rng_state(), "py_random": random.getstate(),
-                        "step": step, "elapsed": elapsed}, tmp)
+                        "step": step, "elapsed": elapsed, **hashes}, tmp)
             os.replace(tmp, ckpt)
             print(f"{spec.key} step {step}: " + ", ".join(
                 f"{t} {np.mean([o.success for o in v]):.2f}" for t, v in outcomes.items()),

@@ -51,3 +51,14 @@ def test_a_setting_changed_by_set_trains_differently_and_is_recorded(tmp_path):
     assert not (tmp_path / "bad.jsonl").exists()
     bad = _curve(tmp_path / "bad.jsonl", 10, "--set", "cql.cql_alpha=five", check=False)
     assert bad.returncode != 0 and "not JSON" in bad.stderr
+
+
+def test_a_curve_is_not_continued_under_another_config(tmp_path):
+    out = tmp_path / "curve.jsonl"
+    _curve(out, 10)
+    before = out.read_bytes(), out.with_suffix(".pt").read_bytes()
+    other = _curve(out, 20, "--set", "cql.cql_alpha=5.0", check=False)
+    assert other.returncode != 0
+    assert "curve.pt" in other.stderr and "config" in other.stderr
+    assert (out.read_bytes(), out.with_suffix(".pt").read_bytes()) == before
+    assert [r["step"] for r in _curve(out, 20) if r["event"] == "eval"] == [10, 20]
