@@ -23,11 +23,13 @@ checkpoints x 10 episodes per seed, a rate near 50% has a standard error of ~9 p
 Prints the matrix of max deviations (per group, over its tasks) for every candidate L and the
 choice; ``--json`` writes the same numbers.
 
-``--rule`` applies issue 11's rule, fixed before the two-seed curves were in
-(docs/diagnostics/cql-doordrawer.md): the first of (1) the final 3 at 15 points, (2) the final 5
-at 15, (3) the final 5 at 20 that finds a stable length; else (4) the longest candidate length
-with the final 5 scored, its deviation stated. It ignores ``--scored`` and ``--tol`` and records
-the step taken (``rule_step``) beside the numbers of that step.
+``--rule [NAME]`` applies a rule fixed before its curves were in. ``doordrawer`` (the default
+of a bare ``--rule``; issue 11, docs/diagnostics/cql-doordrawer.md): the first of (1) the final
+3 at 15 points, (2) the final 5 at 15, (3) the final 5 at 20 that finds a stable length; else
+(4) the longest candidate length with the final 5 scored, its deviation stated. ``multimodal``
+(issue 12, docs/diagnostics/ceborl-multimodal.md): (1) the final 5 at 15, (2) the final 5 at 20,
+else (3) the longest candidate. A rule ignores ``--scored`` and ``--tol`` and records the step
+taken (``rule_step``) beside the numbers of that step.
 """
 
 from __future__ import annotations
@@ -68,8 +70,14 @@ def scores(curves: list[dict[int, dict[str, list[bool]]]], every: int, scored: i
     return out
 
 
-RULE = ((3, 15.0), (5, 15.0), (5, 20.0))
-"""Issue 11's rule: (scored checkpoints, tolerance) tried in order; see ``--rule``."""
+RULES = {
+    "doordrawer": ((3, 15.0), (5, 15.0), (5, 20.0)),
+    "multimodal": ((5, 15.0), (5, 20.0)),
+}
+"""The rules fixed before their curves were in: (scored checkpoints, tolerance) tried in order,
+then the longest candidate; see ``--rule``. ``doordrawer``: issue 11's
+(docs/diagnostics/cql-doordrawer.md); ``multimodal``: issue 12's, the final 5 scored as the
+example-based paper does (docs/diagnostics/ceborl-multimodal.md)."""
 
 
 def analyse(groups: dict[str, list[dict[int, dict[str, list[bool]]]]], args: argparse.Namespace,
@@ -103,7 +111,8 @@ def main() -> None:
                     help="updates of curve that must follow a stable length")
     ap.add_argument("--json", type=Path, help="write the matrix and the choice here")
     ap.add_argument("--data", type=Path, default=DATA_DIR, help="folder of the JSONL logs")
-    ap.add_argument("--rule", action="store_true", help="apply issue 11's rule (module doc)")
+    ap.add_argument("--rule", nargs="?", const="doordrawer", choices=sorted(RULES),
+                    help="apply a fixed rule (module doc; alone: door/drawer's, issue 11's)")
     ap.add_argument("--plot", type=Path, help="write a PNG of S(L) per task, one line per group")
     args = ap.parse_args()
 
@@ -116,7 +125,7 @@ def main() -> None:
     groups = {name: [success_by_step(r, args.data) for r in runs]
               for name, runs in run_names.items()}
     end = min(max(c) for cs in groups.values() for c in cs)
-    steps = RULE if args.rule else ((args.scored, args.tol),)
+    steps = RULES[args.rule] if args.rule else ((args.scored, args.tol),)
     for step, (args.scored, args.tol) in enumerate(steps, 1):  # noqa: B007 - read after it
         lengths, table, deviation, candidates, stable = analyse(groups, args, end)
         if stable:

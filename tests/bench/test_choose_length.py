@@ -21,12 +21,13 @@ def _log(folder: Path, name: str, rates: dict[int, tuple[int, int]]) -> None:
     (folder / f"{name}.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
 
 
-def _choose(folder: Path, *groups: str, tol: float = 15, rule: bool = False,
+def _choose(folder: Path, *groups: str, tol: float = 15, rule: bool | str = False,
             extra: tuple[str, ...] = ()) -> dict:
     out = folder / "choice.json"
     subprocess.run([sys.executable, str(ROOT / "bench" / "diagnostics" / "choose_length.py"),
                     *[x for g in groups for x in ("--group", g)], "--tol", str(tol),
-                    "--data", str(folder), "--json", str(out), *(["--rule"] if rule else []),
+                    "--data", str(folder), "--json", str(out), *(["--rule"] if rule is True else [
+                        "--rule", rule] if rule else []),
                     *extra], check=True, capture_output=True, timeout=120)
     return json.loads(out.read_text())
 
@@ -74,6 +75,19 @@ def test_the_rule_falls_back_to_the_longest_candidate(tmp_path):
     got = _choose(tmp_path, "m=s0", rule=True)
     assert got["stable"] == [] and got["rule_step"] == 4 and got["scored"] == 5
     assert got["chosen"] == 60000  # 80k of curve, 20k of lookahead
+
+
+def test_the_multimodal_rule_scores_the_final_5_from_its_first_step(tmp_path):
+    steps = range(5000, 80001, 5000)
+    _log(tmp_path, "flat", {s: (min(8, s // 5000 * 2), 2) for s in steps})
+    got = _choose(tmp_path, "m=flat", rule="multimodal")
+    assert (got["rule_step"], got["scored"], got["tol"]) == (1, 5, 15.0)
+    assert got["chosen"] == 30000  # 30k: 4, 6, 8, 8, 8 /10 (68%), 12 below the plateau
+    _log(tmp_path, "alt", {s: (10 * ((s // 5000) % 2), 2) for s in steps})
+    assert _choose(tmp_path, "m=alt", rule="multimodal")["rule_step"] == 2
+    _log(tmp_path, "s0", {s: (10 if (s // 5000) % 10 < 5 else 0, 5) for s in steps})
+    got = _choose(tmp_path, "m=s0", rule="multimodal")
+    assert (got["rule_step"], got["chosen"]) == (3, 60000)
 
 
 def test_the_plot_draws_what_the_rule_reads(tmp_path):
