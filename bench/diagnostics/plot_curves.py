@@ -42,6 +42,7 @@ def plot(paths: list[Path], out: Path, scalars: list[str], title: str | None = N
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     cols = max(1, len(scalars))
     fig = plt.figure(figsize=(4.5 * cols, 7))
@@ -61,7 +62,8 @@ def plot(paths: list[Path], out: Path, scalars: list[str], title: str | None = N
                      else f"{label}: {task}")
         for ax, key in zip(panels, scalars, strict=True):
             ax.plot(x, [r["train"].get(key, float("nan")) for r in ev], label=label)
-    top.set_title(f"success (% of the evaluation's episodes){': ' + common if common else ''}")
+    top.set_title(f"success (% of the evaluation's episodes){': ' + common if common else ''}"
+                  " (lines offset by a point each to stay apart)")
     top.set_ylim(-5, 105)
     top.legend(fontsize=8, loc="upper left")
     for ax, key in zip(panels, scalars, strict=True):
@@ -69,6 +71,7 @@ def plot(paths: list[Path], out: Path, scalars: list[str], title: str | None = N
         ax.set_yscale("log" if key.endswith("w_mean") else "linear")
     for ax in [top, *panels]:
         ax.set_xlabel("updates")
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1000:g}k" if v else "0"))
         ax.grid(alpha=0.3)
     if title:
         fig.suptitle(title, fontsize=10)
