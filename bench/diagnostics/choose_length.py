@@ -28,8 +28,9 @@ of a bare ``--rule``; issue 11, docs/diagnostics/cql-doordrawer.md): the first o
 3 at 15 points, (2) the final 5 at 15, (3) the final 5 at 20 that finds a stable length; else
 (4) the longest candidate length with the final 5 scored, its deviation stated. ``multimodal``
 (issue 12, docs/diagnostics/ceborl-multimodal.md): (1) the final 5 at 15, (2) the final 5 at 20,
-else (3) the longest candidate. A rule ignores ``--scored`` and ``--tol`` and records the step
-taken (``rule_step``) beside the numbers of that step.
+else (3) the longest candidate. ``antmaze`` (issue 14, docs/diagnostics/antmaze.md): door/
+drawer's steps. A rule ignores ``--scored`` and ``--tol`` and records the step taken
+(``rule_step``) beside the numbers of that step.
 """
 
 from __future__ import annotations
@@ -73,11 +74,13 @@ def scores(curves: list[dict[int, dict[str, list[bool]]]], every: int, scored: i
 RULES = {
     "doordrawer": ((3, 15.0), (5, 15.0), (5, 20.0)),
     "multimodal": ((5, 15.0), (5, 20.0)),
+    "antmaze": ((3, 15.0), (5, 15.0), (5, 20.0)),
 }
 """The rules fixed before their curves were in: (scored checkpoints, tolerance) tried in order,
 then the longest candidate; see ``--rule``. ``doordrawer``: issue 11's
 (docs/diagnostics/cql-doordrawer.md); ``multimodal``: issue 12's, the final 5 scored as the
-example-based paper does (docs/diagnostics/ceborl-multimodal.md)."""
+example-based paper does (docs/diagnostics/ceborl-multimodal.md); ``antmaze``: issue 14's, door/
+drawer's steps on the AntMaze curves (docs/diagnostics/antmaze.md)."""
 
 
 def analyse(groups: dict[str, list[dict[int, dict[str, list[bool]]]]], args: argparse.Namespace,
