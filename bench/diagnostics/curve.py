@@ -59,6 +59,9 @@ def main() -> None:
     ap.add_argument("--eval-every", type=int, required=True)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--out-dir", type=Path, default=ROOT / "docs" / "diagnostics" / "data",
+                    help="folder of the default --out name (a sweep run from a worktree writes "
+                         "into the main checkout's)")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                     help="config override, JSON value (repeatable): --set beta=0.3")
     args = ap.parse_args()
@@ -68,7 +71,7 @@ def main() -> None:
     runs = share_training(plan(args.profile, [args.suite], [args.method], seeds=[args.seed],
                                tasks=[args.task] if args.task else None))
     (spec,) = [r for r in runs if r.task in (None, args.task) or args.task in r.covers]
-    out = args.out or (ROOT / "docs" / "diagnostics" / "data" / (
+    out = args.out or (args.out_dir / (
         f"curve-{args.suite}-{args.profile}-{spec.method}"
         f"{'-' + args.task if args.task else ''}-seed{args.seed}{tag}.jsonl"))
     ckpt = out.with_suffix(".pt")

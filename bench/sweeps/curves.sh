@@ -5,7 +5,8 @@
 # cut-short sweep still compares methods. Resumable: bench/diagnostics/curve.py keeps each curve's
 # state beside its JSONL (docs/diagnostics/data/curve-<suite>-<profile>-<method>[-<task>]-seed<k>
 # .{jsonl,pt}); a rerun continues, a larger STEPS extends a finished curve. Needs the suite's data
-# in the cache (rewardless datasets get ...).
+# in the cache (rewardless datasets get ...). OUT_DIR: the folder of the curves (default this
+# checkout's docs/diagnostics/data; from a worktree, the main checkout's).
 #
 #   # issue 14: antmaze-medium (multi-task: one curve per method and seed)
 #   SUITE=antmaze-medium nohup nice bash bench/sweeps/curves.sh > runs/curves-antmaze.log 2>&1 &
@@ -29,7 +30,8 @@ for seed in ${SEEDS:-0}; do
       [ "$task" != - ] && extra=(--task "$task")
       .venv/bin/python bench/diagnostics/curve.py --suite "$SUITE" --profile "${PROFILE:-cpu}" \
         --method "$method" --seed "$seed" --steps "${STEPS:-150000}" \
-        --eval-every "${EVERY:-10000}" --threads "${THREADS:-1}" ${SET:+--set "$SET"} "${extra[@]}"
+        --eval-every "${EVERY:-10000}" --threads "${THREADS:-1}" ${SET:+--set "$SET"} \
+        ${OUT_DIR:+--out-dir "$OUT_DIR"} "${extra[@]}"
     done
   done
 done

@@ -62,3 +62,12 @@ def test_a_curve_is_not_continued_under_another_config(tmp_path):
     assert "curve.pt" in other.stderr and "config" in other.stderr
     assert (out.read_bytes(), out.with_suffix(".pt").read_bytes()) == before
     assert [r["step"] for r in _curve(out, 20) if r["event"] == "eval"] == [10, 20]
+
+
+def test_out_dir_holds_the_default_name(tmp_path):
+    subprocess.run([sys.executable, str(ROOT / "bench" / "diagnostics" / "curve.py"),
+                    "--suite", "toy", "--profile", "smoke", "--method", "no-sharing",
+                    "--steps", "10", "--eval-every", "10", "--out-dir", str(tmp_path)],
+                   check=True, capture_output=True, text=True, timeout=300)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "curve-toy-smoke-no-sharing-seed0.jsonl", "curve-toy-smoke-no-sharing-seed0.pt"]
