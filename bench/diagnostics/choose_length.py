@@ -41,14 +41,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from cql_report import load  # this folder is on sys.path when a script here runs
+from cql_report import DATA_DIR, load  # this folder is on sys.path when a script here runs
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from benchmark.files import atomic_file, write_atomic  # noqa: E402
-
-DATA_DIR = ROOT / "docs" / "diagnostics" / "data"
 
 
 def success_by_step(name: str, data_dir: Path = DATA_DIR) -> dict[int, dict[str, list[bool]]]:

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from cql_report import DATA_DIR  # this folder is on sys.path when a script here runs
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
@@ -59,7 +60,7 @@ def main() -> None:
     ap.add_argument("--eval-every", type=int, required=True)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--out", type=Path)
-    ap.add_argument("--out-dir", type=Path, default=ROOT / "docs" / "diagnostics" / "data",
+    ap.add_argument("--out-dir", type=Path, default=DATA_DIR,
                     help="folder of the default --out name (a sweep run from a worktree writes "
                          "into the main checkout's)")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
