@@ -19,19 +19,22 @@ actions are pi's.
 
     learner: RCE + term (a)   replay: Pooled   success examples: the run's set (200, App. B.2)
 
-Decisions / deviations (measured at the cpu profile, door-open, seed 0, to 10k updates;
-docs/diagnostics/ceborl-multimodal.md):
-- beta is not given in the paper. Default 0.1, App. B.2's "alpha in CQL: 0.1". Term (a) acts on
-  probabilities while the success examples weigh 1 - gamma = 0.01 (term (b)): at beta 1 term (a)
-  swamps them (10-step target, mu with pi: the success examples rated 0.36 against the data's
-  0.33 on plate-slide at 4k); at beta 0.1 they are rated 0.96-0.99 against the data's
-  0.15-0.24 on door-open. With the one-step target beta 0.1, 1 and 10 all saturate (C ~ 0.99 on
-  every input; the larger beta, the faster).
+Decisions / deviations (measured at the cpu profile, seed 0, on door-open to 10k updates and on
+plate-slide to 40k; docs/diagnostics/ceborl-multimodal.md):
+- beta is not given in the paper. Default 0.03, chosen by a sweep written down before its last
+  curves (plate-slide, seed 0, cpu profile, to 40k; the most successes at 31k-40k wins): beta
+  0.03 24 of 100 episodes, 0.1 (App. B.2's "alpha in CQL", the earlier default) 0, 0.3 0, 0.1
+  with mu uniform alone 0. At 0.1 plate-slide was learned from 12k (72 of 190 episodes at
+  12k-30k) and lost from 31k. Term (a) acts on probabilities while the success examples weigh
+  1 - gamma = 0.01 (term (b)): at beta 1 term (a) swamps them (the success examples rated 0.36
+  against the data's 0.33 on plate-slide at 4k); at 0.1 and below they are rated 0.93-1.00.
+  With the one-step target beta 0.1, 1 and 10 all saturate (C ~ 0.99 on every input).
 - mu: uniform actions (Eq. 10) AND the current policy's actions at s (Eq. 9, Prop. 2's proof:
   the penalised expectation is pi's), ``rce.cql.num_samples`` of each per state. With uniform
   actions alone the policy's actions are rated above the data's (by 0.07 at 78% of the start
   states of successful door-open episodes), the target at s' inflates and the actor follows the
-  extrapolation (3.25 away from the data's actions, of a possible 4).
+  extrapolation (3.25 away from the data's actions, of a possible 4); on plate-slide it rated the
+  data 0.57-0.76, pi's actions above them at every 10k, and scored 0 of 400 episodes to 40k.
 - RCE's public 10-step averaged target (``rce.n_step`` 10), not Eq. 3's one-step one: the
   one-step backup has no finite fixed point once the policy's action at s' is overestimated by
   0.01 in the logit, and saturated (mean w 96 at 5k); the 10-step average bounds the label at
@@ -67,9 +70,9 @@ MU_SOURCES = ("uniform", "policy")
 class Config:
     """CEBORL hyperparameters."""
 
-    beta: float = 0.1
-    """Weight of the conservative term (a) of Eq. 10 (not in the paper; our decision, see the
-    module docstring)."""
+    beta: float = 0.03
+    """Weight of the conservative term (a) of Eq. 10 (not in the paper; chosen by a measured
+    sweep, see the module docstring)."""
     mu: tuple[str, ...] = ("uniform", "policy")
     """Where term (a)'s penalised actions come from, ``rce.cql.num_samples`` per source and
     state: ``uniform`` (Eq. 10's mu) and/or ``policy`` (a ~ pi(s), Eq. 9 and Prop. 2's
