@@ -1,6 +1,7 @@
 """The network pieces every baseline builds from: one MLP builder and one action scaler.
 
-`mlp` is the ReLU MLP of BC's policy, CQL's and RCE's actor and the learned reward classifiers;
+`mlp` is the ReLU MLP of BC's policy, CQL's and RCE's actor and the learned reward classifiers
+(and, with swish, ACL's state embedder);
 `ActionScaler` maps between an env's action Box and the [-1, 1]^|A| that tanh policies produce.
 """
 
@@ -19,6 +20,10 @@ from torch import Tensor, nn
 ArrayOrTensor = TypeVar("ArrayOrTensor", np.ndarray, Tensor)
 
 
+ACTIVATIONS = {"relu": F.relu, "swish": F.silu}
+"""The hidden activations an `MLP` takes, by name (swish: ACL's state embedder)."""
+
+
 class MLP(nn.Module):
     """``Linear -> ReLU -> ... -> Linear`` (no activation after the last layer).
 
@@ -27,12 +32,18 @@ class MLP(nn.Module):
         generator: Draw the initial weights from this generator (nn.Linear's default
             distribution, U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weight and bias), so the init is
             seeded by the learner and not by torch's global RNG; None keeps nn.Linear's own init.
+        activation: The hidden layers' activation, a name in `ACTIVATIONS`.
     """
 
-    def __init__(self, sizes: Sequence[int], generator: torch.Generator | None = None):
+    def __init__(self, sizes: Sequence[int], generator: torch.Generator | None = None,
+                 activation: str = "relu"):
         super().__init__()
         if len(sizes) < 2:
             raise ValueError(f"an MLP needs an input and an output size, got {list(sizes)}")
+        if activation not in ACTIVATIONS:
+            raise ValueError(f"unknown activation {activation!r}; expected one of "
+                             f"{sorted(ACTIVATIONS)}")
+        self.activation = ACTIVATIONS[activation]
         pairs = zip(sizes[:-1], sizes[1:], strict=True)
         self.layers = nn.ModuleList(nn.Linear(i, o) for i, o in pairs)
         if generator is not None:
@@ -45,13 +56,14 @@ class MLP(nn.Module):
     def forward(self, x: Tensor) -> Tensor:
         """The MLP's output for inputs (..., sizes[0])."""
         for layer in self.layers[:-1]:
-            x = F.relu(layer(x))
+            x = self.activation(layer(x))
         return self.layers[-1](x)
 
 
-def mlp(sizes: Sequence[int], generator: torch.Generator | None = None) -> MLP:
-    """A ReLU `MLP` with a linear last layer (see `MLP` for `generator`)."""
-    return MLP(sizes, generator)
+def mlp(sizes: Sequence[int], generator: torch.Generator | None = None,
+        activation: str = "relu") -> MLP:
+    """A ReLU (or `activation`) `MLP` with a linear last layer (see `MLP`)."""
+    return MLP(sizes, generator, activation)
 
 
 class ActionScaler:

@@ -57,7 +57,7 @@ import torch.nn.functional as F
 from gymnasium import spaces
 from torch import Tensor, nn
 
-from baselines.components.encoders import as_tensors, make_encoder, one_observation
+from baselines.components.encoders import Encoder, as_tensors, make_encoder, one_observation
 from baselines.components.networks import MLP
 from benchmark.agent import canonical_config
 
@@ -277,11 +277,15 @@ class ActorCritic(abc.ABC):
             critic's and the actor's.
         config: The learner's own config, kept as ``self.config``, saved in the state dict and
             checked on load (default: `settings`).
+        encoder: An encoder the method built itself (ACL's pretrained, frozen embedding,
+            `baselines.components.representation`) instead of ``settings.encoder`` from the
+            registry; its parameters train with the critic where they require gradients.
     """
 
     def __init__(self, observation_space: spaces.Space | int, act_dim: int, settings: Config,
                  seed: int = 0, device: str | torch.device = "cpu",
-                 extra_groups: Sequence[dict[str, Any]] = (), config: Any = None):
+                 extra_groups: Sequence[dict[str, Any]] = (), config: Any = None,
+                 encoder: Encoder | None = None):
         if isinstance(observation_space, int):
             observation_space = state_space(observation_space)
         self.settings = c = settings
@@ -290,7 +294,9 @@ class ActorCritic(abc.ABC):
         self.device = torch.device(device)
         g = torch.Generator().manual_seed(seed)
         # The encoder draws its init first (``identity`` has no parameters: nothing is drawn).
-        self.encoder = make_encoder(c.encoder, observation_space, g).to(self.device)
+        if encoder is None:
+            encoder = make_encoder(c.encoder, observation_space, g)
+        self.encoder = encoder.to(self.device)
         self.obs_dim = obs_dim = self.encoder.out_dim
         dtype = resolve_matmul_dtype(c.critic_matmul_dtype, self.device)
         self.critic = CriticEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics, g,
@@ -450,10 +456,12 @@ class CQL(ActorCritic):
         config: hyperparameters (defaults: the paper's).
         seed: seeds parameter init and every sample the learner draws (its own torch.Generator).
         device: torch device of parameters and batches.
+        encoder: A method's own encoder instead of ``config.encoder`` (`ActorCritic`).
     """
 
     def __init__(self, observation_space: spaces.Space | int, act_dim: int,
-                 config: Config = Config(), seed: int = 0, device: str | torch.device = "cpu"):
+                 config: Config = Config(), seed: int = 0, device: str | torch.device = "cpu",
+                 encoder: Encoder | None = None):
         c = config
         device = torch.device(device)
         self.log_alpha = nn.Parameter(torch.tensor(math.log(c.entropy_coef), device=device))
@@ -464,7 +472,7 @@ class CQL(ActorCritic):
             extra.append({"params": [self.log_alpha], "lr": c.actor_lr})
         if c.lagrange:
             extra.append({"params": [self.log_alpha_prime], "lr": c.alpha_prime_lr})
-        super().__init__(observation_space, act_dim, c, seed, device, extra)
+        super().__init__(observation_space, act_dim, c, seed, device, extra, encoder=encoder)
 
     # -------------------------------------------------------------------------------- sampling
 

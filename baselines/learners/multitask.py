@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from baselines.components.encoders import as_tensors
+from baselines.components.encoders import Encoder, as_tensors
 from baselines.components.networks import ActionScaler
 from baselines.components.rewards import ClassifierConfig, Relabel, RewardSource
 from baselines.components.sharing import SharingRule
@@ -231,13 +231,15 @@ class MultiTaskCQL:
         sharing: Gives the shared fraction and per-row weights.
         cql_config: CQL hyperparameters.
         batch_size: Rows per update, split evenly over tasks.
+        encoder: The method's own encoder (ACL's pretrained embedding) instead of
+            ``cql_config.encoder``; None: the registry's.
     """
 
     def __init__(self, spec: AgentSpec, reward_source: RewardSource, sharing: SharingRule,
-                 cql_config: CQLConfig, batch_size: int):
+                 cql_config: CQLConfig, batch_size: int, encoder: Encoder | None = None):
         # The learner first: a config its encoder cannot serve fails before any data work.
         self.learner = CQL(spec.observation_space, spec.action_space.shape[0], cql_config,
-                           seed=spec.seed)
+                           seed=spec.seed, encoder=encoder)
         fit_encoder(self.learner, spec)
         data = spec.data
         self.tasks = agent_tasks(spec)

@@ -4,14 +4,15 @@
 # interrupted one resumes from its last 5k checkpoint (runs/checkpoints/, committed with -f at the
 # end of a session so the next one continues it). --force replaces results of an earlier cpu
 # protocol (stale), keeping them under leaderboard/results/history/. Cost at the 80k protocol:
-# ~2.2 h of one core per CQL-family run, ~18 core-hours a seed.
+# ~2.2 h of one core per CQL-family run (ACL: + its ~15 min pretraining each time a run is
+# built), ~20 core-hours a seed.
 #
 #   bash bench/sweeps/doordrawer_cpu.sh                 # all seeds, one worker
 #   SEEDS="0 1" WORKERS=2 bash bench/sweeps/doordrawer_cpu.sh
 #   THREADS=1 bash bench/sweeps/doordrawer_cpu.sh       # one core, the other left free
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-METHODS=${METHODS:-uds,cuds,no-sharing,bc,random,cds,sharing-all,reward-predictor,vice,rce}
+METHODS=${METHODS:-uds,cuds,no-sharing,bc,random,cds,sharing-all,reward-predictor,vice,rce,acl}
 for seed in ${SEEDS:-0 1 2}; do
   .venv/bin/python -m benchmark.cli run --profile cpu --suite doordrawer --methods "$METHODS" \
     --seeds "$seed" --workers "${WORKERS:-1}" --force ${RESULTS:+--results "$RESULTS"} \

@@ -83,6 +83,7 @@ class Finding:
 _EB1 = "example-based paper, Sec. 5.1, Table 1 (multimodal Meta-World)"
 _DS1 = "data-sharing paper, Sec. 5, Table 1 (Meta-World)"
 _DS3 = "data-sharing paper, Sec. 5, Table 3 (Meta-World)"
+_DS4 = "data-sharing paper, Sec. 5, Table 4 (Meta-World)"
 
 
 def _eb(claim: str, b: str = "", *, a: str = "ceborl", relation: str = "greater",
@@ -104,7 +105,8 @@ NEAR_ZERO, STRONG = 10.0, 50.0
 #: The papers' findings: the example-based paper's Table 1 ("CEBORL ... outperforms all the
 #: baselines", Sec. 5.1, and its per-task remarks: CEBORL above RCE on every task; ORIL and BC
 #: near zero except ORIL on plate-slide; d-CQL strong on lever-pull and plate-slide only) and the
-#: data-sharing paper's Meta-World ones (the door/drawer issue).
+#: data-sharing paper's Meta-World ones (the door/drawer issue; Table 4: UDS and CUDS above ACL,
+#: which "cannot solve door-open or door-close", Sec. 5).
 FINDINGS: tuple[Finding, ...] = (
     _eb("CEBORL outperforms RCE (no conservative term)", "rce-examples"),
     _eb("CEBORL outperforms ORIL (learned reward + CQL)", "oril"),
@@ -136,6 +138,11 @@ FINDINGS: tuple[Finding, ...] = (
             "ds_table1"),
     Finding("RCE at or below No Sharing", _DS1, "doordrawer", "rce", "no-sharing", "at_most",
             "ds_table1"),
+    Finding("UDS outperforms ACL (representation learning instead of sharing)", _DS4,
+            "doordrawer", "uds", "acl", "greater", "ds_table4"),
+    Finding("CUDS outperforms ACL", _DS4, "doordrawer", "cuds", "acl", "greater", "ds_table4"),
+    Finding("ACL near zero on door-open and door-close", _DS4, "doordrawer", "acl", "",
+            "at_most", "ds_table4", tasks=("door-open", "door-close"), level=NEAR_ZERO),
 )
 
 

@@ -13,10 +13,17 @@ from benchmark.evaluate import evaluate
 TARGETS = sorted(methods().values()) + ["examples.my_method.method:make"]
 
 
+SMALL = {"batch_size": 16,
+         "representation": {"steps": 20, "batch_size": 8, "embedding_dim": 16,
+                            "embedder_hidden": [16], "model_dim": 16, "key_dim": 4}}
+"""Test-sized settings, each applied where the method has the field (ACL's 200k-step
+pretraining of a 256-wide transformer would take hours)."""
+
+
 def _config(method: Method):
-    """Paper defaults, with a small batch where the method has one (keeps the test fast)."""
+    """Paper defaults, with a small batch and pretraining where the method has them (fast)."""
     names = {f.name for f in dataclasses.fields(method.config)}
-    return method.build_config({"batch_size": 16} if "batch_size" in names else {})
+    return method.build_config({k: v for k, v in SMALL.items() if k in names})
 
 
 def _train(agent, rng, steps):

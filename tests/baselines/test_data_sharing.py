@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from baselines.components.representation import ACLConfig
 from baselines.components.rewards import ClassifierConfig
 from benchmark import protocol
 from benchmark.agent import AgentSpec, load_method, methods
@@ -15,8 +16,10 @@ from benchmark.evaluate import make_env
 from benchmark.runner.loop import load_data
 from benchmark.tasks import task_of
 
-FAMILY = ("no-sharing", "sharing-all", "cds", "uds", "cuds", "reward-predictor", "vice", "rce")
+FAMILY = ("no-sharing", "sharing-all", "cds", "uds", "cuds", "reward-predictor", "vice", "rce",
+          "acl")
 ORACLE = {"cds", "sharing-all"}
+UNSHARED = {"no-sharing", "acl"}  # ACL uses the other tasks' rows to pretrain, not as training rows
 STEPS = 200
 
 
@@ -31,6 +34,9 @@ def small(config):
                 value.cql, hidden_dims=(32, 32), num_samples=4))
         if name == "classifier":
             changes[name] = ClassifierConfig(steps=50, batch_size=32, hidden_dims=(32,))
+        if name == "representation":
+            changes[name] = ACLConfig(steps=30, batch_size=16, embedding_dim=16,
+                                      embedder_hidden=(32,), model_dim=32, key_dim=8)
     return dataclasses.replace(config, **changes)
 
 
@@ -108,7 +114,7 @@ def test_hundreds_of_updates_stay_finite_and_relabel_to_the_target(name):
     for info in infos:
         assert all(np.isfinite(v) for v in info.values()), info
     assert np.mean([i["critic/loss"] for i in infos[-20:]]) < 1e4
-    if name != "no-sharing":
+    if name not in UNSHARED:
         assert not batch["own"].all() and batch["own"].any()
     else:
         assert batch["own"].all()
@@ -162,3 +168,20 @@ def test_vice_and_reward_predictor_label_with_the_classifier():
     b = vice.sample(np.random.default_rng(4))
     p = vice.reward_source.probability(b["next_observations"])
     np.testing.assert_array_equal(b["rewards"], p.astype(np.float32))  # all rows, own included
+
+
+def test_acl_trains_its_critic_on_a_frozen_pretrained_embedding():
+    from baselines.components.representation import PretrainedEmbedding
+
+    agent = build("acl")
+    learner = agent.learner
+    assert isinstance(learner.encoder, PretrainedEmbedding)
+    assert learner.obs_dim == 16 + 4  # the embedding, then door/drawer's 4-task indicator
+    encoder = {k: v.clone() for k, v in learner.encoder.state_dict().items()}
+    critic = {k: v.clone() for k, v in learner.critic.state_dict().items()}
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        agent.update(agent.sample(rng))
+    for k, v in learner.encoder.state_dict().items():
+        torch.testing.assert_close(v, encoder[k], rtol=0, atol=0)
+    assert any(not torch.equal(v, critic[k]) for k, v in learner.critic.state_dict().items())
