@@ -51,7 +51,8 @@ class ACLAgent(MultiTaskCQL):
         indicator = task_indicator(domain).slice if has_task_indicator(domain) else None
         embedding, self.pretraining = pretrain_acl(
             spec.data, spec.observation_space, spec.action_space, config.representation,
-            config.cql.encoder, indicator, seed=spec.seed + 3)  # the learner's: seed .. seed + 2
+            config.cql.encoder, indicator, seed=spec.seed + 3,  # the learner's: seed .. seed + 2
+            device=spec.device)
         super().__init__(spec, OwnRewards(), NoSharing(), config.cql, config.batch_size,
                          encoder=embedding)
 

@@ -49,8 +49,10 @@ class BCAgent:
     def __init__(self, config: Config, spec: AgentSpec) -> None:
         self.config, self.data, self.images = config, spec.data, spec.images
         self.observation_space = spec.observation_space
-        self.encoder = make_encoder(config.encoder, spec.observation_space)
-        self.policy = mlp([self.encoder.out_dim, *config.hidden, spec.action_space.shape[0]])
+        self.device = torch.device(spec.device)
+        self.encoder = make_encoder(config.encoder, spec.observation_space).to(self.device)
+        self.policy = mlp([self.encoder.out_dim, *config.hidden,
+                           spec.action_space.shape[0]]).to(self.device)
         params = [*self.encoder.parameters(), *self.policy.parameters()]
         self.optimizer = torch.optim.Adam(params, lr=config.lr)
         self.actions = ActionScaler(spec.action_space)
@@ -67,8 +69,8 @@ class BCAgent:
 
     def loss(self, batch: dict[str, Any]) -> tuple[torch.Tensor, dict[str, float]]:
         """Mean squared error between pi(s) and the dataset action (s augmented on images)."""
-        obs = as_tensors(batch["observations"])
-        act = torch.as_tensor(batch["actions"])
+        obs = as_tensors(batch["observations"], device=self.device)
+        act = torch.as_tensor(batch["actions"], device=self.device)
         loss = ((self._pi(obs, self.generator) - act) ** 2).sum(-1).mean()
         return loss, {"actor/bc_mse": loss.item()}
 
@@ -84,7 +86,7 @@ class BCAgent:
         """The deterministic action pi(s) (never augmented)."""
         obs, _ = one_observation(observation, self.observation_space)
         with torch.no_grad():
-            return self._pi(obs)[0].numpy()
+            return self._pi(as_tensors(obs, device=self.device))[0].cpu().numpy()
 
     def state_dict(self) -> dict[str, Any]:
         """Encoder and policy weights, optimizer state (and the augmentation generator's)."""

@@ -95,6 +95,9 @@ class AgentSpec:
         data: The `Transitions` loaded with the method's view.
         success_examples: Task -> `SuccessExamples`, when the method asked for them, else None.
         seed: The run's training seed (the runner has already seeded numpy, torch and random).
+        device: The torch device the runner was asked to train on (``rewardless run --device``:
+            ``cpu``, ``cuda``, ``cuda:N``); a method places its networks and batches there (the
+            reference baselines do), or trains on the CPU where it cannot.
 
     An image run (the observation space is ``Dict(image, state)``, `images`) loads `data` and
     the success examples with their frames; batches come from `sample_transitions` /
@@ -109,6 +112,7 @@ class AgentSpec:
     data: Any
     success_examples: Mapping[str, Any] | None
     seed: int
+    device: str = "cpu"
 
     @property
     def images(self) -> bool:

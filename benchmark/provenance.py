@@ -123,8 +123,35 @@ def has_fast_bf16(device: str = "cpu") -> bool:
 
 
 @functools.cache
-def hardware() -> dict[str, str | int]:
-    """CPU model, core count and platform of this machine."""
+def check_device(device: str) -> None:
+    """Refuse a torch device this machine cannot train on, saying why.
+
+    Raises:
+        ValueError: Not a torch device string, or a CUDA device without CUDA (or out of range).
+    """
+    import torch
+
+    try:
+        d = torch.device(device)
+    except (RuntimeError, TypeError) as err:
+        raise ValueError(f"device {device!r} is not a torch device (cpu, cuda, cuda:1)") from err
+    if d.type == "cuda":
+        if not torch.cuda.is_available():
+            raise ValueError(f"device {device!r}: this torch ({torch.__version__}) sees no CUDA "
+                             "device; train on cpu, or install a CUDA build on a GPU machine")
+        if d.index is not None and d.index >= torch.cuda.device_count():
+            raise ValueError(f"device {device!r}: only {torch.cuda.device_count()} CUDA "
+                             "device(s) here")
+    elif d.type != "cpu":
+        raise ValueError(f"device {device!r}: the runner trains on cpu or cuda")
+
+
+def hardware(device: str = "cpu") -> dict[str, str | int]:
+    """CPU model, core count and platform of this machine (and the GPU a run trained on).
+
+    `device`: a CUDA device adds ``device`` (its name, e.g. ``cuda:0 NVIDIA H100 80GB HBM3``);
+    on cpu nothing is added, so CPU results keep the fields they always had.
+    """
     cpu = platform.processor() or "unknown"
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -133,9 +160,16 @@ def hardware() -> dict[str, str | int]:
                 break
     except OSError:
         pass
-    return {
+    out: dict[str, str | int] = {
         "cpu": cpu,
         "cores": os.cpu_count() or 0,
         "platform": platform.platform(),
         "python": platform.python_version(),
     }
+    if device.startswith("cuda"):
+        import torch
+
+        d = torch.device(device)
+        index = d.index if d.index is not None else torch.cuda.current_device()
+        out["device"] = f"cuda:{index} {torch.cuda.get_device_name(index)}"
+    return out

@@ -153,7 +153,7 @@ class ACLModel(nn.Module):
                 ) -> tuple[Tensor, Tensor]:
         """(B, W, D) parts with BERT-style corruption, and the (B, W) mask of predicted ones."""
         c = self.config
-        u = torch.rand(x.shape[:2], generator=generator, device=x.device)
+        u = torch.rand(x.shape[:2], generator=generator).to(x.device)  # a CPU generator
         drop = u < c.drop_prob
         switch = (u >= c.drop_prob) & (u < c.drop_prob + c.switch_prob)
         predicted = u < c.drop_prob + c.switch_prob + c.keep_prob
@@ -174,7 +174,7 @@ class ACLModel(nn.Module):
         att = F.scaled_dot_product_attention(q, k, v, attn_mask=self.attend)  # (B, H, W, key)
         att = self.out(att.transpose(1, 2).reshape(b, w, -1))
         if self.training and c.dropout > 0 and generator is not None:
-            keep = torch.rand(att.shape, generator=generator, device=att.device) >= c.dropout
+            keep = torch.rand(att.shape, generator=generator).to(att.device) >= c.dropout
             att = att * keep / (1 - c.dropout)
         return self.head(self.norm(h + att))
 
@@ -231,7 +231,8 @@ class PretrainedEmbedding(Encoder):
 
 def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: spaces.Box,
                  config: ACLConfig, base_encoder: str, indicator: slice | None,
-                 seed: int) -> tuple[PretrainedEmbedding, dict[str, float]]:
+                 seed: int, device: str | torch.device = "cpu"
+                 ) -> tuple[PretrainedEmbedding, dict[str, float]]:
     """Pretrain ACL on every row of `data` (observations and actions; rewards unread).
 
     Args:
@@ -244,6 +245,8 @@ def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: space
         indicator: The observation's task-indicator slice, or None.
         seed: Seeds the init and every draw (a torch generator of its own, whatever the
             global RNG's state), so the same seed gives the same embedding.
+        device: torch device of the model and the data's states during pretraining (and of
+            the returned embedding).
 
     Returns:
         The frozen embedding and the final step's scalars (``acl/loss``, ``acl/accuracy``, the
@@ -259,12 +262,14 @@ def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: space
     fit = getattr(base, "fit", None)
     if fit is not None:
         fit(data.observations, keep=indicator)
+    base = base.to(device)
     with torch.no_grad():  # (N, d): what the embedder reads, the indicator columns removed
-        states = base(as_tensors(data.observations, np.float32)).index_select(
-            1, split_columns(base.out_dim, indicator)[0])
+        states = base(as_tensors(data.observations, np.float32, device)).index_select(
+            1, split_columns(base.out_dim, indicator)[0].to(device))
     actions = torch.from_numpy(np.ascontiguousarray(
-        ActionScaler(action_space).to_unit(np.asarray(data.actions, np.float32)), np.float32))
-    model = ACLModel(states.shape[1], actions.shape[1], config, g)
+        ActionScaler(action_space).to_unit(np.asarray(data.actions, np.float32)),
+        np.float32)).to(device)
+    model = ACLModel(states.shape[1], actions.shape[1], config, g).to(device)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
     windows = Windows(data.episode_ids, config.window)
     info: dict[str, Tensor] = {}
@@ -272,7 +277,7 @@ def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: space
     for step in range(config.steps):
         ends = torch.randint(windows.n, (config.batch_size,), generator=g).numpy()
         rows, inside = windows.rows(ends)
-        rows_t, inside_t = torch.from_numpy(rows), torch.from_numpy(inside)
+        rows_t, inside_t = torch.from_numpy(rows).to(device), torch.from_numpy(inside).to(device)
         a = actions[rows_t] * inside_t[..., None]
         loss, info = model.loss(states[rows_t], a, g)
         optimizer.zero_grad(set_to_none=True)
@@ -284,4 +289,4 @@ def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: space
     out = {k: float(v) for k, v in info.items()}
     if tail:
         out["acl/loss_final"] = float(np.mean(tail))
-    return PretrainedEmbedding(base, model.embedder, indicator), out
+    return PretrainedEmbedding(base, model.embedder, indicator).to(device), out

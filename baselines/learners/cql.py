@@ -610,17 +610,19 @@ class CQL(ActorCritic):
         elif "weights" in batch:
             raise ValueError("weights given twice: as an argument and as batch['weights']")
         obs = self.encode(batch["observations"], augment=True)
-        b = obs.shape[0]
-        weights = obs.new_ones(b) if weights is None else weights.reshape(b).to(obs.dtype)
+        b, dev = obs.shape[0], self.device  # batches may come from the CPU: moved (else no-ops)
+        weights = (obs.new_ones(b) if weights is None
+                   else weights.reshape(b).to(dev, obs.dtype, non_blocking=True))
         noise = self.sample_noise(b)
         bc = obs.new_tensor(float(self.steps < self.config.bc_steps))
         with torch.no_grad():  # s' feeds only targets and sampled actions: no encoder gradient
             next_obs = self.encode(batch["next_observations"], augment=True)
-        rewards = batch["rewards"].reshape(b).to(obs.dtype)
+        rewards = batch["rewards"].reshape(b).to(dev, obs.dtype, non_blocking=True)
         if self.config.reward_shift != 0.0 or self.config.reward_scale != 1.0:
             rewards = (rewards - self.config.reward_shift) * self.config.reward_scale
-        return self.step(obs, batch["actions"], rewards, next_obs,
-                         batch["terminated"].reshape(b).to(obs.dtype), weights, noise, bc)
+        return self.step(obs, batch["actions"].to(dev, non_blocking=True), rewards, next_obs,
+                         batch["terminated"].reshape(b).to(dev, obs.dtype, non_blocking=True),
+                         weights, noise, bc)
 
     # -------------------------------------------------------------------------------- state
 

@@ -239,7 +239,7 @@ class MultiTaskCQL:
                  cql_config: CQLConfig, batch_size: int, encoder: Encoder | None = None):
         # The learner first: a config its encoder cannot serve fails before any data work.
         self.learner = CQL(spec.observation_space, spec.action_space.shape[0], cql_config,
-                           seed=spec.seed, encoder=encoder)
+                           seed=spec.seed, device=spec.device, encoder=encoder)
         fit_encoder(self.learner, spec)
         data = spec.data
         self.tasks = agent_tasks(spec)
@@ -282,9 +282,10 @@ class MultiTaskCQL:
         Costs one forward of the critics at the batch's data actions (CDS/CUDS compute it for
         their weights anyway).
         """
-        t = {k: as_tensors(batch[k]) for k in
+        dev = self.learner.device  # the sharing weights are computed where the critics are
+        t = {k: as_tensors(batch[k], device=dev) for k in
              ("observations", "actions", "rewards", "next_observations", "terminated")}
-        own = torch.from_numpy(batch["own"])
+        own = torch.from_numpy(batch["own"]).to(dev)
         computed: list[torch.Tensor] = []
 
         def q_values() -> torch.Tensor:  # pre-step min_e Q of the rows, computed at most once

@@ -252,8 +252,8 @@ def future_rows(episode_ids: np.ndarray, n_step: int) -> np.ndarray:
 
 
 LearnerFactory = Callable[[Any, int, Config, int], RCE]
-"""``(observation_space, act_dim, config, seed) -> learner``: `RCE`, or a subclass with another
-conservative term (`RCE.conservative`)."""
+"""``(observation_space, act_dim, config, seed, device=...) -> learner``: `RCE`, or a subclass
+with another conservative term (`RCE.conservative`)."""
 
 
 class MultiTaskRCE:
@@ -282,7 +282,7 @@ class MultiTaskRCE:
                  learner: LearnerFactory = RCE):
         # The learner first: a config its encoder cannot serve fails before any data work.
         self.learner = learner(spec.observation_space, spec.action_space.shape[0], config,
-                               spec.seed)
+                               spec.seed, device=spec.device)
         fit_encoder(self.learner, spec)
         data = spec.data
         self.tasks = agent_tasks(spec)

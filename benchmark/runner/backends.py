@@ -92,6 +92,7 @@ def execute(
     ray_address: str | None = None,
     show_progress: bool = True,
     threads: int | None = None,
+    device: str = "cpu",
 ) -> list[Path]:
     """Run every pending run of `runs`; return the result paths written.
 
@@ -104,6 +105,7 @@ def execute(
         ray_address: Address of an existing Ray cluster (None: start a local one).
         show_progress: Show a rich progress bar.
         threads: torch threads per run (default: `threads_per_worker`).
+        device: torch device each run trains on (`benchmark.runner.loop.run`).
     """
     todo = share_training(pending(runs, results_root))
     if not todo:
@@ -111,7 +113,7 @@ def execute(
     work_root = paths.runs_root(work_root)  # here, not in a worker that may start elsewhere
     if ray:
         return _execute_ray(todo, workers, results_root, work_root, ray_address, show_progress,
-                            threads)
+                            threads, device)
     threads = threads or threads_per_worker(workers)
     tracker = _Tracker(len(todo), workers, show_progress)
     out: list[Path] = []
@@ -123,7 +125,7 @@ def execute(
                 tracker.update()
                 t = time.perf_counter()
                 try:
-                    out.append(execute_mod.run(spec, results_root, work_root, threads))
+                    out.append(execute_mod.run(spec, results_root, work_root, threads, device))
                 except Exception as err:  # one failed run must not stop the others
                     failures.append((spec.key, f"{type(err).__name__}: {err}"))
                 tracker.durations.append(time.perf_counter() - t)
@@ -138,7 +140,7 @@ def execute(
             started, keys = {}, {}
             futures = set()
             for spec in todo:
-                f = pool.submit(execute_mod.run, spec, results_root, work_root, threads)
+                f = pool.submit(execute_mod.run, spec, results_root, work_root, threads, device)
                 started[f], keys[f] = time.perf_counter(), spec.key
                 futures.add(f)
             while futures:
@@ -154,14 +156,15 @@ def execute(
     return out
 
 
-def _run_remote(spec: RunSpec, results_root: Path, work_root: Path | None, threads: int) -> str:
+def _run_remote(spec: RunSpec, results_root: Path, work_root: Path | None, threads: int,
+                device: str) -> str:
     _pin(threads)
-    return str(execute_mod.run(spec, results_root, work_root, threads))
+    return str(execute_mod.run(spec, results_root, work_root, threads, device))
 
 
 def _execute_ray(todo: Sequence[RunSpec], workers: int, results_root: Path,
                  work_root: Path | None, address: str | None, show: bool,
-                 threads: int | None) -> list[Path]:
+                 threads: int | None, device: str) -> list[Path]:
     import ray
 
     started_here = not ray.is_initialized()
@@ -177,8 +180,8 @@ def _execute_ray(todo: Sequence[RunSpec], workers: int, results_root: Path,
         # unless told otherwise, and Ray schedules as many runs as the cluster has CPUs.
         threads = threads or (1 if address else threads_per_worker(workers, int(cpus)))
         remote = ray.remote(num_cpus=threads)(_run_remote)
-        pending_refs = {remote.remote(s, results_root, work_root, threads): time.perf_counter()
-                        for s in todo}
+        pending_refs = {remote.remote(s, results_root, work_root, threads, device):
+                        time.perf_counter() for s in todo}
         keys = dict(zip(pending_refs, [s.key for s in todo], strict=True))
         failures: list[tuple[str, str]] = []
         tracker = _Tracker(len(todo), max(1, int(cpus) // threads), show)

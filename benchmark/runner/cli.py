@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-from benchmark import paths
+from benchmark import paths, provenance
 from benchmark import protocol as protocol_mod
 
 app = typer.Typer(help="Run experiments and render tables.", no_args_is_help=True)
@@ -77,6 +77,9 @@ def run(
     workers: Workers = 1,
     threads: Annotated[int | None, typer.Option(
         help="Torch threads per run; default: cores // workers.")] = None,
+    device: Annotated[str, typer.Option(
+        help="Torch device the agents train on: cpu, or cuda / cuda:N on a GPU machine (the "
+             "reference baselines place their learners there; results name the GPU).")] = "cpu",
     ray: Ray = False,
     ray_address: RayAddress = None,
     results: Results = None,
@@ -95,6 +98,7 @@ def run(
     from benchmark.runner import execute, pending, plan, replaced
 
     results = paths.results_root(results)
+    provenance.check_device(device)  # a user error (exit 2) before any planning or data work
     suites = _split(suite) or paper_suites()
     seed_list = _seeds(_split(seeds))
     runs = []
@@ -120,7 +124,7 @@ def run(
     failed: RunFailures | None = None
     try:
         execute(todo, workers=workers, results_root=results, ray=ray, ray_address=ray_address,
-                threads=threads)
+                threads=threads, device=device)
     except RunFailures as err:
         failed = err
     for r in todo:  # where each result went, and what it scored

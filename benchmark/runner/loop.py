@@ -155,13 +155,15 @@ def _report(key: str, step: int, steps: int, seconds: float, outcomes: dict) -> 
 
 
 def setup(spec: RunSpec, render_mode: str | None = None,
-          overrides: Mapping[str, Any] | None = None) -> Setup:
+          overrides: Mapping[str, Any] | None = None, device: str = "cpu") -> Setup:
     """Load the run's data and env and say how to build its agent (`run`, `benchmark.filmstrip`).
 
     `overrides` (nested field -> value, checked as an override file's are) change the run's
     config on top of its suite and profile file: for diagnostics that train outside the protocol
-    (a sweep of one setting), never for a result.
+    (a sweep of one setting), never for a result. `device`: the torch device the agent is asked
+    to train on (`AgentSpec.device`; checked by `provenance.check_device`).
     """
+    provenance.check_device(device)
     protocol = protocol_mod.get(spec.suite, spec.profile)
     method = load_method(spec.target)
     config = run_config(method, spec.suite, spec.profile)
@@ -181,14 +183,14 @@ def setup(spec: RunSpec, render_mode: str | None = None,
         return rng, method(config, AgentSpec(
             suite=spec.suite, tasks=protocol.tasks, task=agent_task,
             observation_space=env.observation_space, action_space=env.action_space,
-            data=data, success_examples=examples, seed=spec.seed,
+            data=data, success_examples=examples, seed=spec.seed, device=device,
         ))
 
     return Setup(protocol, method, config, refs, env, tasks, fresh)
 
 
 def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
-        threads: int | None = None) -> Path:
+        threads: int | None = None, device: str = "cpu") -> Path:
     """Train and evaluate one run, resuming from its checkpoint if one exists.
 
     Args:
@@ -197,6 +199,8 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         work_root: Root of resumable checkpoints (default `benchmark.paths.runs_root`); the
             final agent of a finished run stays under its ``final/`` (`final_agent_path`).
         threads: torch intra-op threads for this run (None: leave torch's setting).
+        device: torch device the agent trains on (``cpu``, ``cuda``, ``cuda:1``); the result's
+            ``hardware`` names it. On CUDA the same seed need not give the same bytes.
 
     Returns:
         The path of the written result file.
@@ -206,7 +210,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         torch.set_num_threads(threads)
     out_path = spec.result_path(results_root)
     ckpt_path = spec.result_path(paths.runs_root(work_root)).with_suffix(".pt")
-    s = setup(spec)
+    s = setup(spec, device=device)
     protocol, method, config, refs, env, tasks, fresh = (
         s.protocol, s.method, s.config, s.refs, s.env, s.tasks, s.fresh)
 
@@ -265,7 +269,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         config=config_to_dict(config), config_hash=config_hash(config),
         protocol=protocol.to_dict(), protocol_hash=protocol.hash, datasets=refs,
         code_version=provenance.code_version(), packages=dict(provenance.package_versions()),
-        hardware=dict(provenance.hardware()),
+        hardware=dict(provenance.hardware(device)),
         torch_threads=torch.get_num_threads(), wall_time_s=round(time.perf_counter() - t0, 3),
         started_at=started, finished_at=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
     )
