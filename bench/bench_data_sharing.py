@@ -3,7 +3,8 @@
 Each method's update includes its own ``sample()`` (relabeling, rewards) and sharing weights;
 bare CQL on a fixed batch is timed in the same process between methods as the reference, so
 numbers from a loaded machine can still be compared. Classifier pre-training (Reward Predictor,
-VICE) happens at construction and is reported separately.
+VICE) and ACL's representation pretraining happen at construction and are reported separately
+(``--methods acl``: not in the default family, its paper pretraining is 200k steps).
 
     python bench/bench_data_sharing.py [--steps 20] [--methods uds,cuds]
 """
