@@ -7,7 +7,7 @@ D_i} (Eq. 2; the soft weight of Sec. 4.3), applied to critic and actor. CUDS is 
 
     reward source: TrueRewards (oracle)   sharing rule: ConservativeWeight   (learner: MultiTaskCQL)
 
-Deviations / decisions (k and tau are not given, FACTS.md sec. 3): k = 50 over the task's own rows
+Deviations / decisions (k and tau are not given in the papers): k = 50 over the task's own rows
 of the batch; tau = running mean (momentum 0.99) of |Delta|; half own, half shared rows per task.
 """
 

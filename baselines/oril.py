@@ -11,7 +11,7 @@ more direct comparison").
     reward source: LearnedClassifier("examples")   sharing rule: Pooled   (learner: MultiTaskCQL)
 
 Decisions / deviations: plain BCE, not ORIL's positive-unlabeled variant (the paper names no
-loss; FACTS.md sec. 3); the classifier reads s' (the reward of a step is success after it) and
+loss); the classifier reads s' (the reward of a step is success after it) and
 is a 2x256 MLP; its 1000 steps run when the agent is built, not counted as training steps; reward
 = the probability D (not log D); replay rows uniform over the whole unlabeled dataset. On images
 (the paper profile, baselines/configs/multimodal-paper.toml) the classifier reads the frames of s'

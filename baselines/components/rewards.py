@@ -132,7 +132,7 @@ class TrueRewards(_Fixed):
 
 @dataclass(frozen=True)
 class ClassifierConfig:
-    """Settings of a learned reward classifier (ORIL's, FACTS.md sec. 1)."""
+    """Settings of a learned reward classifier (ORIL's, example-based paper App. B)."""
 
     steps: int = 1000
     """Training steps, all at agent construction (ORIL reward classifier: 1000 steps)."""

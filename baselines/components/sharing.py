@@ -12,7 +12,7 @@ critic AND actor losses (data-sharing paper, Sec. 4.3: "applied to both critic a
 - `Pooled` - no split by task at all: rows drawn uniformly from the whole dataset, weight 1 (the
   example-based setting, where the unlabeled data does not say which task collected a row).
 
-Decisions (the papers do not give them, FACTS.md sec. 3): k = 50 (the median of the task's own
+Decisions (the papers do not give them): k = 50 (the median of the task's own
 Q-values in the batch), tau = exponential moving average (momentum 0.99) of the batch mean |Delta|
 over shared rows - |Delta| rather than Delta, because a running average of the signed Delta can be
 zero or negative and would flip or blow up the sigmoid.

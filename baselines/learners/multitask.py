@@ -352,7 +352,7 @@ class ConservativeSharingConfig(SharingConfig):
     """CDS's weight sigma(Delta / tau) (`baselines.components.sharing.ConservativeWeight`)."""
 
     percentile: float = 50.0
-    """k of P_k% in Eq. 2 (not given by the papers, FACTS.md sec. 3; our decision: the median)."""
+    """k of P_k% in Eq. 2 (not given by the papers; our decision: the median)."""
     tau_momentum: float = 0.99
     """Momentum of the running average of |Delta| that sets tau (Sec. 4.3 "running average";
     the rate is our decision)."""
@@ -363,4 +363,4 @@ class ClassifierSharingConfig(SharingConfig):
     """A method whose rewards come from a learned classifier (Reward Predictor, VICE)."""
 
     classifier: ClassifierConfig = ClassifierConfig()
-    """The classifier: 1000 steps, lr 3e-4, batch 256 (ORIL, FACTS.md sec. 1), 2x256 MLP."""
+    """The classifier: 1000 steps, lr 3e-4, batch 256 (ORIL, example-based paper App. B), 2x256 MLP."""

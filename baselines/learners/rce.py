@@ -1,7 +1,7 @@
 """Recursive classification of examples (RCE), adapted to offline data with a CQL term.
 
 Eysenbach et al. 2021, "Replacing Rewards with Examples" (reference: google-research
-rce/rce_agent.py, FACTS.md sec. 3). Classifier critics C_e(s, a) = sigmoid(f_e(s, a)), two of
+rce/rce_agent.py). Classifier critics C_e(s, a) = sigmoid(f_e(s, a)), two of
 them (min for targets and actor); with n-step window n, per replay row (s, a, s', s_{t+n}):
 
     C'  = (min_e Ctgt_e(s', a'~pi(s')) + gamma^n min_e Ctgt_e(s_{t+n}, a''~pi(s_{t+n}))) / 2
@@ -77,7 +77,7 @@ UNUSED_CQL_FIELDS = ("lagrange", "lagrange_threshold", "alpha_prime_lr", "entrop
 
 @dataclass(frozen=True)
 class Config:
-    """RCE hyperparameters (rce_agent.py defaults, FACTS.md sec. 3, unless noted)."""
+    """RCE hyperparameters (google-research rce/rce_agent.py defaults unless noted)."""
 
     cql: CQLConfig = CQLConfig()
     """The shared actor-critic settings, whose CQL defaults are RCE's values: gamma 0.99,
