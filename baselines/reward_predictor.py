@@ -8,9 +8,9 @@ i, get reward D(s', i) in (0, 1); own rows keep their true label. CQL as learner
     reward source: LearnedClassifier("supervised")   sharing rule: ShareAll   (MultiTaskCQL)
 
 Decisions: the classifier reads s' (door/drawer reward = success after the step); 2x256 MLP;
-1000 Adam steps, lr 3e-4, batch 256 (ORIL's reward classifier, example-based paper App. B), all run once
-when the agent is built, NOT counted as training steps, then frozen; the soft probability (not a
-thresholded label) is the reward; half own, half shared rows per task block.
+1000 Adam steps, lr 3e-4, batch 256 (ORIL's reward classifier, example-based paper App. B), all
+run once when the agent is built, NOT counted as training steps, then frozen; the soft
+probability (not a thresholded label) is the reward; half own, half shared rows per task block.
 """
 
 from __future__ import annotations

@@ -10,9 +10,9 @@ batch); then every row (own and shared) gets reward D(s', i).
     reward source: LearnedClassifier("success", relabel_own=True)   sharing rule: ShareAll
 
 Deviations: offline, so the classifier is not retrained against policy samples as in online VICE;
-it is trained once, 1000 Adam steps, lr 3e-4, batch 256 (ORIL's reward classifier, example-based paper App. B)
-when the agent is built, NOT counted as training steps, then frozen; reward = D (not log D); the
-classifier reads s'; half own, half shared rows per task block.
+it is trained once, 1000 Adam steps, lr 3e-4, batch 256 (ORIL's reward classifier, example-based
+paper App. B) when the agent is built, NOT counted as training steps, then frozen; reward = D (not
+log D); the classifier reads s'; half own, half shared rows per task block.
 """
 
 from __future__ import annotations

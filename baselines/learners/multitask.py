@@ -363,4 +363,5 @@ class ClassifierSharingConfig(SharingConfig):
     """A method whose rewards come from a learned classifier (Reward Predictor, VICE)."""
 
     classifier: ClassifierConfig = ClassifierConfig()
-    """The classifier: 1000 steps, lr 3e-4, batch 256 (ORIL, example-based paper App. B), 2x256 MLP."""
+    """The classifier: 1000 steps, lr 3e-4, batch 256 (ORIL, example-based paper App. B); 2x256
+    MLP."""
