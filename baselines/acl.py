@@ -11,19 +11,21 @@ multi-task CQL (each task its own labeled rows) learns on ``[embedding(s), task 
 
 Decisions: the downstream learner is the CQL of the other data-sharing baselines (the paper
 names none for ACL; the authors' code pairs it with BRAC or BC), so Table 4 compares data use
-alone; the pretraining runs when the agent is built, on the whole dataset, and is not counted as
-training steps (as the authors' ``embed_pretraining_steps`` precede the downstream updates).
+alone; the pretraining runs on the whole dataset before the first batch (a resumed run loads its
+result instead) and is not counted as training steps (as the authors' ``embed_pretraining_steps``
+precede the downstream updates).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from baselines import CONFIGS
-from baselines.components.representation import ACLConfig, pretrain_acl
+from baselines.components.representation import ACLConfig, pretrain_acl, untrained_embedding
 from baselines.components.rewards import OwnRewards
 from baselines.components.sharing import NoSharing
 from baselines.learners.multitask import AgentConfig, MultiTaskCQL
@@ -42,35 +44,59 @@ class Config(AgentConfig):
 class ACLAgent(MultiTaskCQL):
     """No Sharing's agent on the pretrained embedding.
 
-    Its updates also report the pretraining's scalars (``acl/loss_final``, ``acl/accuracy``), so
-    every result says how far the pretraining got.
+    The pretraining runs before the first batch is drawn, not when the agent is built: a run
+    resumed from a checkpoint loads the trained embedding with the rest of the agent instead of
+    pretraining again (minutes at the cpu profile, hours at the paper's). It draws only from its
+    own generator (seed + 3; the learner's are seed .. seed + 2) and leaves the global RNG as it
+    was, so when it runs changes nothing. Updates also report its scalars (``acl/loss_final``,
+    ``acl/accuracy``), so every result says how far the pretraining got.
     """
 
     def __init__(self, spec: AgentSpec, config: Config):
         domain = domain_of(spec.suite)
         indicator = task_indicator(domain).slice if has_task_indicator(domain) else None
-        embedding, self.pretraining = pretrain_acl(
-            spec.data, spec.observation_space, spec.action_space, config.representation,
-            config.cql.encoder, indicator, seed=spec.seed + 3,  # the learner's: seed .. seed + 2
+        self._pretrain = functools.partial(
+            pretrain_acl, spec.data, spec.observation_space, spec.action_space,
+            config.representation, config.cql.encoder, indicator, seed=spec.seed + 3,
             device=spec.device)
+        embedding = untrained_embedding(spec.observation_space, config.representation,
+                                        config.cql.encoder, indicator)
         super().__init__(spec, OwnRewards(), NoSharing(), config.cql, config.batch_size,
                          encoder=embedding)
+        self.pretraining: dict[str, float] | None = None
+
+    def pretrained(self) -> dict[str, float]:
+        """Pretrain the embedding unless it is (or was loaded); its scalars."""
+        if self.pretraining is None:
+            trained, self.pretraining = self._pretrain()
+            self.learner.encoder.load_state_dict(trained.state_dict())
+        return self.pretraining
+
+    def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """No Sharing's batch (the first call pretrains the embedding)."""
+        self.pretrained()
+        return super().sample(rng)
 
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
         """One No Sharing CQL step on the frozen embedding."""
-        return {**super().update(batch), **self.pretraining}
+        return {**super().update(batch), **self.pretrained()}
+
+    def act(self, observation: Any, task: str) -> np.ndarray:
+        """No Sharing's action on the (pretrained) embedding."""
+        self.pretrained()
+        return super().act(observation, task)
 
     def state_dict(self) -> dict[str, Any]:
         """No Sharing's state (the embedding is the learner's encoder) and the pretraining's."""
-        return {**super().state_dict(), "pretraining": dict(self.pretraining)}
+        return {**super().state_dict(), "pretraining": dict(self.pretrained())}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore `state_dict`."""
+        """Restore `state_dict` (the trained embedding with it: no pretraining again)."""
         super().load_state_dict(state)
         self.pretraining = dict(state["pretraining"])
 
 
 @method(name="acl", config=Config, view="labeled", configs=CONFIGS)
 def make(config: Config, spec: AgentSpec) -> ACLAgent:
-    """Build an ACL agent (pretrains its representation here)."""
+    """Build an ACL agent (its representation pretrains before the first batch)."""
     return ACLAgent(spec, config)

@@ -229,6 +229,22 @@ class PretrainedEmbedding(Encoder):
                           x.index_select(1, self.indicator_columns)], 1)
 
 
+def untrained_embedding(observation_space: spaces.Space, config: ACLConfig, base_encoder: str,
+                        indicator: slice | None) -> PretrainedEmbedding:
+    """An embedding of `pretrain_acl`'s shape with untrained weights, to load trained ones into.
+
+    Raises:
+        ValueError: Image observations (ACL here reads states).
+    """
+    if has_images(observation_space):
+        raise ValueError("ACL reads state observations; run a state profile")
+    base = make_encoder(base_encoder, observation_space)
+    state_dim = len(split_columns(base.out_dim, indicator)[0])
+    embedder = mlp([state_dim, *config.embedder_hidden, config.embedding_dim],
+                   activation="swish")
+    return PretrainedEmbedding(base, embedder, indicator)
+
+
 def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: spaces.Box,
                  config: ACLConfig, base_encoder: str, indicator: slice | None,
                  seed: int, device: str | torch.device = "cpu"
@@ -244,7 +260,8 @@ def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: space
             when it is fitted to data, as `baselines.learners.multitask.fit_encoder` does).
         indicator: The observation's task-indicator slice, or None.
         seed: Seeds the init and every draw (a torch generator of its own, whatever the
-            global RNG's state), so the same seed gives the same embedding.
+            global RNG's state), so the same seed gives the same embedding; the global RNG is
+            left as it was found (module construction draws from it).
         device: torch device of the model and the data's states during pretraining (and of
             the returned embedding).
 
@@ -257,6 +274,14 @@ def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: space
     """
     if has_images(observation_space):
         raise ValueError("ACL reads state observations; run a state profile")
+    with torch.random.fork_rng(devices=[]):
+        return _pretrain(data, observation_space, action_space, config, base_encoder, indicator,
+                         seed, device)
+
+
+def _pretrain(data: Any, observation_space: spaces.Space, action_space: spaces.Box,
+              config: ACLConfig, base_encoder: str, indicator: slice | None, seed: int,
+              device: str | torch.device) -> tuple[PretrainedEmbedding, dict[str, float]]:
     g = torch.Generator().manual_seed(seed)
     base = make_encoder(base_encoder, observation_space, g)
     fit = getattr(base, "fit", None)

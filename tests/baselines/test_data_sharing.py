@@ -177,6 +177,7 @@ def test_acl_trains_its_critic_on_a_frozen_pretrained_embedding():
     learner = agent.learner
     assert isinstance(learner.encoder, PretrainedEmbedding)
     assert learner.obs_dim == 16 + 4  # the embedding, then door/drawer's 4-task indicator
+    agent.pretrained()
     encoder = {k: v.clone() for k, v in learner.encoder.state_dict().items()}
     critic = {k: v.clone() for k, v in learner.critic.state_dict().items()}
     rng = np.random.default_rng(0)
@@ -185,3 +186,28 @@ def test_acl_trains_its_critic_on_a_frozen_pretrained_embedding():
     for k, v in learner.encoder.state_dict().items():
         torch.testing.assert_close(v, encoder[k], rtol=0, atol=0)
     assert any(not torch.equal(v, critic[k]) for k, v in learner.critic.state_dict().items())
+
+
+def test_acl_pretrains_once_and_a_resumed_agent_loads_the_embedding(monkeypatch):
+    import baselines.acl
+
+    calls = []
+    real = baselines.acl.pretrain_acl
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(baselines.acl, "pretrain_acl", counted)
+    a = build("acl")
+    assert not calls  # built without pretraining: it waits for the first batch
+    rng = np.random.default_rng(0)
+    a.update(a.sample(rng))
+    assert len(calls) == 1
+    state = a.state_dict()
+    b = build("acl", seed=5)
+    b.load_state_dict(state)
+    info = b.update(b.sample(rng))
+    assert len(calls) == 1 and info["acl/loss_final"] == state["pretraining"]["acl/loss_final"]
+    for k, v in b.learner.encoder.state_dict().items():
+        torch.testing.assert_close(v, a.learner.encoder.state_dict()[k], rtol=0, atol=0)

@@ -131,3 +131,11 @@ def test_images_and_bad_settings_are_refused_with_a_reason():
         ACLConfig(drop_prob=0.9, switch_prob=0.2)
     with pytest.raises(ValueError, match="batch_size"):
         ACLConfig(batch_size=1)
+
+
+def test_pretraining_leaves_the_global_rng_as_it_found_it():
+    torch.manual_seed(7)
+    before = torch.get_rng_state()
+    pretrain_acl(_walk(episodes=4), OBS, ACT, dataclasses.replace(SMALL, steps=3), "identity",
+                 INDICATOR, seed=0)
+    assert torch.equal(before, torch.get_rng_state())
