@@ -3,8 +3,9 @@
 Each method's update includes its own ``sample()`` (relabeling, rewards) and sharing weights;
 bare CQL on a fixed batch is timed in the same process between methods as the reference, so
 numbers from a loaded machine can still be compared. Classifier pre-training (Reward Predictor,
-VICE) and ACL's representation pretraining happen at construction and are reported separately
-(``--methods acl``: not in the default family, its paper pretraining is 200k steps).
+VICE) happens at construction, ACL's representation pretraining before the first update: both
+are reported separately (``--methods acl``: not in the default family, its paper pretraining is
+200k steps).
 
     python bench/bench_data_sharing.py [--steps 20] [--methods uds,cuds]
 """
@@ -59,14 +60,17 @@ def main() -> None:
         agent = m(run_config(m, "doordrawer", args.profile), spec)
         build = time.perf_counter() - t
         rng = np.random.default_rng(0)
+        t = time.perf_counter()
         agent.update(agent.sample(rng))
+        first = time.perf_counter() - t
         t = time.perf_counter()
         for _ in range(args.steps):
             agent.update(agent.sample(rng))
         ups = args.steps / (time.perf_counter() - t)
         ref = bare_cql(args.steps)
         print(f"{name:17s} {ups:6.2f} updates/s  (bare CQL same process: {ref:6.2f}/s, "
-              f"ratio {ups / ref:4.2f}); construction {build:5.1f} s", flush=True)
+              f"ratio {ups / ref:4.2f}); construction {build:5.1f} s, first update {first:5.1f} s",
+              flush=True)
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ BENCHES = [
     ("cql-cpu", ["bench_cql.py", "--samples", "4", "--hidden", "256,256",
                  "--out", "runs/bench/cql-cpu.json"]),
     ("data-sharing", ["bench_data_sharing.py", "--profile", "cpu", "--steps", "60"]),
-    # ACL: its construction is the cpu profile's 20k pretraining steps (~10-15 min), then No
+    # ACL: its first update runs the cpu profile's 20k pretraining steps (~10-15 min), then No
     # Sharing's update on the 128-d embedding.
     ("acl", ["bench_data_sharing.py", "--profile", "cpu", "--steps", "60", "--methods", "acl"]),
     # Image updates (CEBORL, CQL) through DrQ's conv encoder, multimodal paper configs, 1 thread.

@@ -4,8 +4,8 @@
 # interrupted one resumes from its last 5k checkpoint (runs/checkpoints/, committed with -f at the
 # end of a session so the next one continues it). --force replaces results of an earlier cpu
 # protocol (stale), keeping them under leaderboard/results/history/. Cost at the 80k protocol:
-# ~2.2 h of one core per CQL-family run (ACL: + its ~15 min pretraining each time a run is
-# built), ~20 core-hours a seed.
+# ~2.2 h of one core per CQL-family run (ACL: + ~15 min of pretraining before its first update),
+# ~20 core-hours a seed.
 #
 #   bash bench/sweeps/doordrawer_cpu.sh                 # all seeds, one worker
 #   SEEDS="0 1" WORKERS=2 bash bench/sweeps/doordrawer_cpu.sh
