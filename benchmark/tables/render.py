@@ -434,6 +434,10 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
         index.append(text)
     else:
         rejected.unlink(missing_ok=True)
+    strips = sorted(out_dir.glob("filmstrip_*.png"))  # made by `rewardless filmstrip`, kept
+    if strips:
+        index.append("\n".join(["## Filmstrips (best and worst evaluation episode per task)", "",
+                                *(f"- [{p.stem}]({p.name})" for p in strips), ""]))
     (out_dir / "index.md").write_text("\n".join(index) + "\n")
     written.append(out_dir / "index.md")
     # A suite without valid results any more (e.g. all stale after a protocol change) must not

@@ -54,6 +54,16 @@ def test_cells_that_cannot_be_filled_say_why(toy_results, tmp_path):
     assert "IQM" in (tmp_path / "smoke" / "aggregates.md").read_text()
 
 
+def test_the_index_links_the_filmstrips_beside_the_tables(toy_results, tmp_path):
+    render("smoke", toy_results, tmp_path, curves=False)
+    assert "Filmstrips" not in (tmp_path / "smoke" / "index.md").read_text()
+    (tmp_path / "smoke" / "filmstrip_toy_bc_seed0.png").write_bytes(b"png")
+    render("smoke", toy_results, tmp_path, curves=False)
+    index = (tmp_path / "smoke" / "index.md").read_text()
+    assert "- [filmstrip_toy_bc_seed0](filmstrip_toy_bc_seed0.png)" in index
+    assert (tmp_path / "smoke" / "filmstrip_toy_bc_seed0.png").exists()  # kept, not re-rendered
+
+
 def test_malformed_result_rejected_by_name(toy_results, tmp_path):
     results = tmp_path / "results"
     shutil.copytree(toy_results, results)
