@@ -272,8 +272,6 @@ def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: space
     Raises:
         ValueError: Image observations (ACL here reads states), or episodes not contiguous.
     """
-    if has_images(observation_space):
-        raise ValueError("ACL reads state observations; run a state profile")
     with torch.random.fork_rng(devices=[]):
         return _pretrain(data, observation_space, action_space, config, base_encoder, indicator,
                          seed, device)
@@ -282,15 +280,16 @@ def pretrain_acl(data: Any, observation_space: spaces.Space, action_space: space
 def _pretrain(data: Any, observation_space: spaces.Space, action_space: spaces.Box,
               config: ACLConfig, base_encoder: str, indicator: slice | None, seed: int,
               device: str | torch.device) -> tuple[PretrainedEmbedding, dict[str, float]]:
-    g = torch.Generator().manual_seed(seed)
-    base = make_encoder(base_encoder, observation_space, g)
+    layout = untrained_embedding(observation_space, config, base_encoder, indicator)
+    base = layout.base  # identity or standardize: no parameters, nothing drawn
     fit = getattr(base, "fit", None)
     if fit is not None:
         fit(data.observations, keep=indicator)
     base = base.to(device)
     with torch.no_grad():  # (N, d): what the embedder reads, the indicator columns removed
         states = base(as_tensors(data.observations, np.float32, device)).index_select(
-            1, split_columns(base.out_dim, indicator)[0].to(device))
+            1, layout.state_columns.to(device))
+    g = torch.Generator().manual_seed(seed)
     actions = torch.from_numpy(np.ascontiguousarray(
         ActionScaler(action_space).to_unit(np.asarray(data.actions, np.float32)),
         np.float32)).to(device)
