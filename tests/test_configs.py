@@ -118,3 +118,22 @@ def test_outside_method_cannot_take_a_reference_name():
     with pytest.raises(ValueError, match="must match"):
         method(name="../evil", config=C)
     assert isinstance(method(name="test-outside", config=C)(lambda c, s: None), Method)
+
+
+def test_no_reduced_profile_pretrains_at_the_papers_scale():
+    """A smoke or cpu run of a method with a pretraining phase (ACL) must not spend hours in it:
+    every suite's reduced profile shrinks it (the paper's 200k steps took ~10 h on one core)."""
+    from benchmark import protocol
+
+    limits = {"smoke": 1_000, "ci": 1_000, "cpu": 20_000}
+    pretraining = [n for n in methods()
+                   if "representation" in {f.name for f in dataclasses.fields(
+                       load_method(n).config)}]
+    assert pretraining  # ACL
+    for suite, record in protocol.suites().items():
+        for profile in record.profiles:
+            if profile == "paper":
+                continue
+            for name in pretraining:
+                steps = resolve(load_method(name), suite, profile).representation.steps
+                assert steps <= limits[profile], (name, suite, profile, steps)
