@@ -9,6 +9,7 @@ seed, one column per task.
 from __future__ import annotations
 
 import contextlib
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -52,6 +53,13 @@ class Interval:
     def half_width(self) -> float:
         """Half the interval width (the "+-" of a symmetric interval)."""
         return (self.high - self.low) / 2
+
+    def text(self, signed: bool = False, digits: int = 2) -> str:
+        """``value [low, high]``; ``value (no interval)`` where there is none (a single seed)."""
+        spec = f"{'+' if signed else ''}.{digits}f"
+        if not (math.isfinite(self.low) and math.isfinite(self.high)):
+            return f"{self.value:{spec}} (no interval)"
+        return f"{self.value:{spec}} [{self.low:{spec}}, {self.high:{spec}}]"
 
 
 def mean_ci(samples: np.ndarray, confidence: float = 0.95) -> Interval:

@@ -24,6 +24,12 @@ def test_mean_ci_matches_scipy_t_interval():
 def test_mean_ci_single_seed_has_no_interval():
     ci = stats.mean_ci([0.4])
     assert ci.value == 0.4 and np.isnan(ci.low) and np.isnan(ci.half_width)
+    assert ci.text() == "0.40 (no interval)"
+
+
+def test_interval_text():
+    assert stats.Interval(3.25, -1.0, 7.5).text(signed=True, digits=1) == "+3.2 [-1.0, +7.5]"
+    assert stats.Interval(0.5, 0.25, 0.75).text() == "0.50 [0.25, 0.75]"
 
 
 def test_iqm_is_rliable_trimmed_mean_with_ci():

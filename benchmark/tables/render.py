@@ -268,8 +268,8 @@ def aggregates_markdown(coll: Collection) -> str:
                 f"| Method | seeds | IQM [95% CI] | P(method > {mine[0].reference}) [95% CI] |",
                 "|---|---|---|---|"]
         for r in mine:
-            poi = "-" if r.p_improvement is None else _interval(r.p_improvement)
-            out.append(f"| {r.method} | {r.seeds} | {_interval(r.iqm)} | {poi} |")
+            poi = "-" if r.p_improvement is None else r.p_improvement.text()
+            out.append(f"| {r.method} | {r.seeds} | {r.iqm.text()} | {poi} |")
         out.append("")
     return "\n".join(out)
 
@@ -349,14 +349,11 @@ def findings_markdown(coll: Collection, paper: dict) -> str:
             out.append(f"| {label} | no results for {', '.join(r.missing)} | | | | | "
                        f"{r.published} |")
             continue
-        out.append(f"| {label} | {c.mean_a:.1f} vs {c.mean_b:.1f} | {c.diff:+.1f} "
-                   f"[{c.low:+.1f}, {c.high:+.1f}] | {_interval(c.p_improvement)} | "
+        diff = stats.Interval(c.diff, c.low, c.high).text(signed=True, digits=1)
+        out.append(f"| {label} | {c.mean_a:.1f} vs {c.mean_b:.1f} | {diff} | "
+                   f"{c.p_improvement.text()} | "
                    f"{c.seeds_text} | {c.verdict} | {r.published} |")
     return "\n".join(out)
-
-
-def _interval(i: stats.Interval) -> str:
-    return f"{i.value:.2f} [{i.low:.2f}, {i.high:.2f}]"
 
 
 def leaderboard_cells(coll: Collection, suite: str) -> tuple[list[str], list[Row]]:

@@ -394,8 +394,7 @@ def tables_page(coll: Collection, paper: dict) -> str:
 
 def _interval_td(i: stats.Interval, profile: str, points: bool = False) -> str:
     """A numeric ``<td>`` of an estimate with its interval (`points`: percentage points)."""
-    text = (f"{i.value:+.1f} [{i.low:+.1f}, {i.high:+.1f}]" if points
-            else f"{i.value:.2f} [{i.low:.2f}, {i.high:.2f}]")
+    text = i.text(signed=True, digits=1) if points else i.text()
     return (f'<td class="num" data-value="{i.value!r}" data-low="{i.low!r}" '
             f'data-high="{i.high!r}" data-profile="{esc(profile)}">{esc(text)}</td>')
 
