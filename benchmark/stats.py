@@ -81,13 +81,13 @@ def bootstrap_ci(samples: np.ndarray, confidence: float = 0.95, reps: int = 10_0
 
     The interval of resampled means (seeds drawn with replacement, `reps` times, a fixed seed so
     tables re-render identically) stays within the samples' range, so success rates keep their
-    [0, 1] scale where a t-interval over 3 seeds does not (``36.7 +- 136.8``). One sample: the
-    degenerate interval [x, x].
+    [0, 1] scale where a t-interval over 3 seeds does not (``36.7 +- 136.8``). One sample: no
+    interval (NaN bounds), as `mean_ci`: resampling one seed says nothing about the spread.
     """
     x = np.asarray(samples, dtype=float).ravel()
     mean = float(x.mean())
     if len(x) < 2:
-        return Interval(mean, mean, mean)
+        return Interval(mean, float("nan"), float("nan"))
     draws = np.random.default_rng(seed).integers(0, len(x), size=(reps, len(x)))
     means = x[draws].mean(axis=1)
     alpha = (1 - confidence) / 2

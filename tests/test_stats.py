@@ -56,4 +56,5 @@ def test_bootstrap_interval_stays_in_the_scores_range_where_a_t_interval_does_no
     assert t.low < 0 and t.high > 1  # the t-interval leaves [0, 1]
     assert 0 <= b.low <= b.value <= b.high <= 1 and b.value == pytest.approx(1 / 3)
     assert bootstrap_ci(scores) == b  # seeded: tables re-render identically
-    assert bootstrap_ci(np.array([0.4])) == type(b)(0.4, 0.4, 0.4)
+    one = bootstrap_ci(np.array([0.4]))  # one seed: no interval
+    assert one.value == 0.4 and np.isnan(one.low) and np.isnan(one.high)

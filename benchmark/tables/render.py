@@ -111,6 +111,8 @@ class Cell:
         if self.ours is None:
             return str(self.reason)
         ci, unit = self.ours, self.unit
+        if not (math.isfinite(ci.low) and math.isfinite(ci.high)):  # one seed
+            return f"{_num(ci.value, unit)} (no interval)"
         return f"{_num(ci.value, unit)} [{_num(ci.low, unit)}, {_num(ci.high, unit)}]"
 
     @property
@@ -196,8 +198,8 @@ def to_latex(title: str, header: list[str], rows: list[list[str]], note: str) ->
 def _note(spec: TableSpec, profile: str) -> str:
     unit = "success rate in %" if spec.unit == "percent" else "success rate (fraction)"
     return (f"Profile `{profile}`. Cells: ours, mean over seeds [95% percentile-bootstrap "
-            f"interval over seeds, within the score's range] (paper: {spec.paper}, as published: "
-            f"mean ± its 95% CI); {unit}. "
+            f"interval over seeds, within the score's range; none from one seed] (paper: "
+            f"{spec.paper}, as published: mean ± its 95% CI); {unit}. "
             "Scores use the final checkpoints fixed by the protocol, never the best one.")
 
 

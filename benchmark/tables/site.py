@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import html
 import json
+import math
 import os
 import re
 import shutil
@@ -392,6 +393,11 @@ def tables_page(coll: Collection, paper: dict) -> str:
     return _page("Paper tables", profile, "\n".join(body), depth=1)
 
 
+def _finite(x: float) -> float | None:
+    """``x``, or None (JSON null) where it is no number: JSON has no NaN."""
+    return x if math.isfinite(x) else None
+
+
 def _interval_td(i: stats.Interval, profile: str, points: bool = False) -> str:
     """A numeric ``<td>`` of an estimate with its interval (`points`: percentage points)."""
     text = i.text(signed=True, digits=1) if points else i.text()
@@ -462,7 +468,7 @@ def scores_json(coll: Collection) -> str:
                 "kind": kind_of(coll, suite, method),
                 "seed_scores": {str(k): v for k, v in coll.seed_scores(suite, method).items()},
                 "cells": {h: None if c.ours is None else {
-                    "mean": c.ours.value, "low": c.ours.low, "high": c.ours.high,
+                    "mean": c.ours.value, "low": _finite(c.ours.low), "high": _finite(c.ours.high),
                     "seeds": list(c.seeds)} for h, c in zip(header[1:], cells, strict=True)},
             }
         out["suites"][suite] = entry

@@ -77,6 +77,7 @@ def test_malformed_result_rejected_by_name(toy_results, tmp_path):
     board = (tmp_path / "tables" / "smoke" / "leaderboard_toy.md").read_text()
     assert "| bc |" in board and "| random |" in board  # the rest still renders
     assert "[1/2 seeds]" in board  # bc's bad seed is not scored
+    assert "| bc | 1.00 (no interval) [1/2 seeds] |" in board  # one seed left: no interval
 
 
 def test_tables_never_mix_profiles(toy_results, tmp_path):
