@@ -54,10 +54,15 @@ class Interval:
         """Half the interval width (the "+-" of a symmetric interval)."""
         return (self.high - self.low) / 2
 
+    @property
+    def bounded(self) -> bool:
+        """Whether there is an interval (a single seed gives NaN bounds)."""
+        return math.isfinite(self.low) and math.isfinite(self.high)
+
     def text(self, signed: bool = False, digits: int = 2) -> str:
         """``value [low, high]``; ``value (no interval)`` where there is none (a single seed)."""
         spec = f"{'+' if signed else ''}.{digits}f"
-        if not (math.isfinite(self.low) and math.isfinite(self.high)):
+        if not self.bounded:
             return f"{self.value:{spec}} (no interval)"
         return f"{self.value:{spec}} [{self.low:{spec}}, {self.high:{spec}}]"
 

@@ -24,7 +24,7 @@ def test_mean_ci_matches_scipy_t_interval():
 def test_mean_ci_single_seed_has_no_interval():
     ci = stats.mean_ci([0.4])
     assert ci.value == 0.4 and np.isnan(ci.low) and np.isnan(ci.half_width)
-    assert ci.text() == "0.40 (no interval)"
+    assert ci.text() == "0.40 (no interval)" and not ci.bounded
 
 
 def test_interval_text():

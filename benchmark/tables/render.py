@@ -111,7 +111,7 @@ class Cell:
         if self.ours is None:
             return str(self.reason)
         ci, unit = self.ours, self.unit
-        if not (math.isfinite(ci.low) and math.isfinite(ci.high)):  # one seed
+        if not ci.bounded:  # one seed
             return f"{_num(ci.value, unit)} (no interval)"
         return f"{_num(ci.value, unit)} [{_num(ci.low, unit)}, {_num(ci.high, unit)}]"
 
