@@ -101,9 +101,16 @@ def bootstrap_ci(samples: np.ndarray, confidence: float = 0.95, reps: int = 10_0
 
 
 def iqm(scores: np.ndarray, reps: int = 2000, confidence: float = 0.95, seed: int = 0) -> Interval:
-    """Interquartile mean of a (runs, tasks) score matrix with a stratified-bootstrap CI."""
+    """Interquartile mean of a (runs, tasks) score matrix with a stratified-bootstrap CI.
+
+    rliable resamples runs within each task, so one run gives the same matrix every time: no
+    interval (NaN bounds) rather than a zero-width one that reads as certainty.
+    """
     library, metrics = _import_rliable()
     scores = np.atleast_2d(np.asarray(scores, dtype=float))
+    if len(scores) < 2:
+        value = float(metrics.aggregate_iqm(scores))
+        return Interval(value, float("nan"), float("nan"))
     with _seeded_global_numpy(seed):
         point, ci = library.get_interval_estimates(
             {"m": scores}, lambda s: np.array([metrics.aggregate_iqm(s)]), reps=reps,
@@ -122,9 +129,14 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2000,
         reps: Bootstrap resamples.
         confidence: Interval size.
         seed: Bootstrap seed.
+
+    With one run of either method the resamples are all the same (rliable resamples runs within
+    each task): no interval (NaN bounds), as `mean_ci`.
     """
     library, metrics = _import_rliable()
     x, y = np.atleast_2d(np.asarray(x, float)), np.atleast_2d(np.asarray(y, float))
+    if len(x) < 2 or len(y) < 2:
+        return Interval(float(metrics.probability_of_improvement(x, y)), float("nan"), float("nan"))
     with _seeded_global_numpy(seed):
         point, ci = library.get_interval_estimates(
             {"p": (x, y)}, metrics.probability_of_improvement, reps=reps,

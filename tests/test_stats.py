@@ -58,3 +58,15 @@ def test_bootstrap_interval_stays_in_the_scores_range_where_a_t_interval_does_no
     assert bootstrap_ci(scores) == b  # seeded: tables re-render identically
     one = bootstrap_ci(np.array([0.4]))  # one seed: no interval
     assert one.value == 0.4 and np.isnan(one.low) and np.isnan(one.high)
+
+
+def test_rliable_statistics_of_one_run_have_no_interval():
+    """rliable resamples runs within tasks: one run would give a zero-width 'certain' interval."""
+    one, many = np.array([[0.2, 0.9, 0.4, 0.6]]), np.random.default_rng(3).random((3, 4))
+    q = stats.iqm(one)
+    assert q.value == pytest.approx(sps.trim_mean(one.ravel(), 0.25)) and not q.bounded
+    assert q.text() == f"{q.value:.2f} (no interval)"
+    for x, y in ((one, many), (many, one)):
+        p = stats.probability_of_improvement(x, y, reps=100)
+        assert 0 <= p.value <= 1 and not p.bounded
+    assert stats.probability_of_improvement(many, many + 1, reps=100).bounded
