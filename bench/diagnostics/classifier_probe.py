@@ -1,4 +1,4 @@
-"""What a trained example-based classifier (CEBORL, RCE) says about the data: a diagnostic.
+"""What a trained example-based classifier (CEBORL, RCE, ORIL) says about the data: a diagnostic.
 
     python bench/diagnostics/classifier_probe.py \\
         docs/diagnostics/data/curve-multimodal-cpu-ceborl-door-open-seed0.jsonl [--json OUT]
@@ -16,6 +16,10 @@ f(s, a) = log w (w = C / (1 - C), the paper's Q), min over the critics:
 * ``start_actions``: mean f(s_0, a_0) at every episode's first state and action, by the task
   that collected it (the multimodal tasks share their start states: only the action tells which
   task an episode will do), the probed task's split into successful and failed episodes.
+
+For a method with a learned reward (ORIL: D(s') from the success examples, then CQL), f is its
+CQL critic's Q, and ``reward_by_time`` is ``by_time`` of the reward D(s') it trained on: whether
+the reward itself ranks states near success above the rest.
 
 The task's success rows come from the ``labeled:<task>`` view, which the method never sees.
 """
@@ -58,8 +62,10 @@ def main() -> None:
     s.env.close()
     learner = agent.learner
     data = load(s.protocol.dataset_id, f"labeled:{task}", images=False)
+    source = getattr(agent, "reward_source", None)
+    reward = source.probability if hasattr(source, "probability") else None
     out = {"curve": str(args.curve), "step": state["step"], "task": task,
-           **probe(learner, data, task, args.starts)}
+           **probe(learner, data, task, args.starts, reward)}
     print(json.dumps(out, indent=1))
     if args.json:
         write_atomic(args.json, json.dumps(out, indent=1) + "\n")
@@ -71,8 +77,8 @@ def _parse_run(key: str) -> tuple[str, str, str, str, int]:
     return profile, suite, method, task, int(seed.removeprefix("seed"))
 
 
-def probe(learner, data, task: str, starts: int) -> dict:
-    """The measurements of the module docstring."""
+def probe(learner, data, task: str, starts: int, learned_reward=None) -> dict:
+    """The measurements of the module docstring (`learned_reward`: s' -> D(s'), if any)."""
     k = data.tasks.index(task)
     reward = np.nan_to_num(np.asarray(data.rewards, float).reshape(len(data), -1)[:, 0])
     own = data.task_ids == k
@@ -83,14 +89,16 @@ def probe(learner, data, task: str, starts: int) -> dict:
     f = logits(learner, data.observations, data.actions)
     ids, first_rows = np.unique(eps, return_index=True)
     starts_of = dict(zip(ids.tolist(), first_rows.tolist(), strict=True))  # episode -> first row
-    by_time: dict[str, float] = {}
-    for lo, hi in BINS:
-        rows = [i for e, j in first_success.items() for i in range(starts_of[e], j + 1)
-                if lo <= j - i < hi]
-        by_time[f"success_{lo}-{hi if hi < 10**9 else ''}_before"] = _mean(f[rows])
-    failed = own & ~np.isin(eps, list(first_success))
-    by_time["task_failed_episodes"] = _mean(f[failed])
-    by_time["other_tasks"] = _mean(f[~own])
+    groups = {f"success_{lo}-{hi if hi < 10**9 else ''}_before":
+              [i for e, j in first_success.items() for i in range(starts_of[e], j + 1)
+               if lo <= j - i < hi] for lo, hi in BINS}
+    groups["task_failed_episodes"] = own & ~np.isin(eps, list(first_success))
+    groups["other_tasks"] = ~own
+    by_time = {name: _mean(f[rows]) for name, rows in groups.items()}
+    extra = {}
+    if learned_reward is not None:
+        r = learned_reward(data.next_observations)
+        extra["reward_by_time"] = {name: _mean(r[rows]) for name, rows in groups.items()}
     first = np.array([i for e, j in first_success.items()  # within the episode, up to success
                       for i in range(starts_of[e], min(starts_of[e] + starts, j + 1))],
                      dtype=np.int64)
@@ -100,8 +108,8 @@ def probe(learner, data, task: str, starts: int) -> dict:
     start_actions[f"{task}_successful"] = _mean(f[first_rows[own[first_rows] & ok]])
     start_actions[f"{task}_failed"] = _mean(f[first_rows[own[first_rows] & ~ok]])
     if not len(first):  # no successful episode of the task in these data
-        return {"successful_episodes": 0, "by_time": by_time, "start_actions": start_actions,
-                "contrast": None}
+        return {"successful_episodes": 0, "by_time": by_time, **extra,
+                "start_actions": start_actions, "contrast": None}
     obs = data.observations[first]
     with torch.no_grad():
         pi = learner.act(obs, deterministic=True)
@@ -110,7 +118,7 @@ def probe(learner, data, task: str, starts: int) -> dict:
     uniform = rng.uniform(-1, 1, size=(len(first), data.actions.shape[1])).astype(np.float32)
     f_u = logits(learner, obs, uniform)
     diff = f[first] - f_pi
-    return {"successful_episodes": len(first_success), "by_time": by_time,
+    return {"successful_episodes": len(first_success), "by_time": by_time, **extra,
             "start_actions": start_actions, "contrast": {
         "f_data": _mean(f[first]), "f_pi": _mean(f_pi), "f_uniform": _mean(f_u),
         "diff_mean": _mean(diff), "data_higher": float((diff > 0).mean()),

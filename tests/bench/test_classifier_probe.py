@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from benchmark import protocol
 from benchmark.data import get
 
@@ -12,15 +14,16 @@ ROOT = Path(__file__).resolve().parents[2]
 DIAG = ROOT / "bench" / "diagnostics"
 
 
-def test_the_probe_reads_a_curves_agent_and_measures_its_logits(tmp_path):
+@pytest.mark.parametrize(("method", "setting"), [("ceborl", "beta=3.0"), ("oril", None)])
+def test_the_probe_reads_a_curves_agent_and_measures_its_logits(tmp_path, method, setting):
     p = protocol.get("multimodal", "smoke")
     for dataset_id in (p.dataset_id, p.success_examples_id):
         get(dataset_id)
     curve = tmp_path / "curve.jsonl"
     subprocess.run([sys.executable, str(DIAG / "curve.py"), "--suite", "multimodal", "--profile",
-                    "smoke", "--method", "ceborl", "--task", "plate-slide", "--steps", "20",
-                    "--eval-every", "20", "--set", "beta=3.0", "--out", str(curve)],
-                   check=True, capture_output=True, timeout=600)
+                    "smoke", "--method", method, "--task", "plate-slide", "--steps", "20",
+                    "--eval-every", "20", *(["--set", setting] if setting else []),
+                    "--out", str(curve)], check=True, capture_output=True, timeout=600)
     out = tmp_path / "probe.json"
     subprocess.run([sys.executable, str(DIAG / "classifier_probe.py"), str(curve), "--json",
                     str(out)], check=True, capture_output=True, timeout=600)
@@ -36,3 +39,9 @@ def test_the_probe_reads_a_curves_agent_and_measures_its_logits(tmp_path):
     starts = probe["start_actions"]
     assert set(starts) >= {"dial-turn", "plate-slide", "plate-slide_successful"}
     assert all(isinstance(v, float) for v in starts.values())
+    if method == "oril":  # a learned reward: D(s') in [0, 1] over the same groups of rows
+        rewards = probe["reward_by_time"]
+        assert set(rewards) == set(probe["by_time"])
+        assert all(0.0 <= v <= 1.0 for v in rewards.values() if v == v)  # NaN: an empty group
+    else:  # the classifier is the critic: no separate reward
+        assert "reward_by_time" not in probe
