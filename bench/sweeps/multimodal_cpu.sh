@@ -8,11 +8,13 @@
 #
 #   bash bench/sweeps/multimodal_cpu.sh                 # seeds 0-2, one worker
 #   SEEDS="0" WORKERS=2 THREADS=1 bash bench/sweeps/multimodal_cpu.sh
+#   FORCE=1 bash bench/sweeps/multimodal_cpu.sh         # rerun stale results (a config changed;
+#                                                       # the old files go to results/history/)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 METHODS=${METHODS:-ceborl,rce-examples,oril,d-cql,bc}
 for seed in ${SEEDS:-0 1 2}; do
   .venv/bin/python -m benchmark.cli run --profile cpu --suite multimodal --methods "$METHODS" \
     --seeds "$seed" --workers "${WORKERS:-1}" ${RESULTS:+--results "$RESULTS"} \
-    ${THREADS:+--threads "$THREADS"}
+    ${THREADS:+--threads "$THREADS"} ${FORCE:+--force}
 done
