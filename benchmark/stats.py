@@ -49,6 +49,11 @@ class Interval:
     low: float
     high: float
 
+    @classmethod
+    def unbounded(cls, value: float) -> Interval:
+        """An estimate without an interval (NaN bounds): what one seed or one run gives."""
+        return cls(float(value), float("nan"), float("nan"))
+
     @property
     def half_width(self) -> float:
         """Half the interval width (the "+-" of a symmetric interval)."""
@@ -75,7 +80,7 @@ def mean_ci(samples: np.ndarray, confidence: float = 0.95) -> Interval:
     x = np.asarray(samples, dtype=float).ravel()
     mean = float(x.mean())
     if len(x) < 2:
-        return Interval(mean, float("nan"), float("nan"))
+        return Interval.unbounded(mean)
     half = float(sps.t.ppf((1 + confidence) / 2, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x)))
     return Interval(mean, mean - half, mean + half)
 
@@ -92,7 +97,7 @@ def bootstrap_ci(samples: np.ndarray, confidence: float = 0.95, reps: int = 10_0
     x = np.asarray(samples, dtype=float).ravel()
     mean = float(x.mean())
     if len(x) < 2:
-        return Interval(mean, float("nan"), float("nan"))
+        return Interval.unbounded(mean)
     draws = np.random.default_rng(seed).integers(0, len(x), size=(reps, len(x)))
     means = x[draws].mean(axis=1)
     alpha = (1 - confidence) / 2
@@ -109,8 +114,7 @@ def iqm(scores: np.ndarray, reps: int = 2000, confidence: float = 0.95, seed: in
     library, metrics = _import_rliable()
     scores = np.atleast_2d(np.asarray(scores, dtype=float))
     if len(scores) < 2:
-        value = float(metrics.aggregate_iqm(scores))
-        return Interval(value, float("nan"), float("nan"))
+        return Interval.unbounded(metrics.aggregate_iqm(scores))
     with _seeded_global_numpy(seed):
         point, ci = library.get_interval_estimates(
             {"m": scores}, lambda s: np.array([metrics.aggregate_iqm(s)]), reps=reps,
@@ -136,7 +140,7 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2000,
     library, metrics = _import_rliable()
     x, y = np.atleast_2d(np.asarray(x, float)), np.atleast_2d(np.asarray(y, float))
     if len(x) < 2 or len(y) < 2:
-        return Interval(float(metrics.probability_of_improvement(x, y)), float("nan"), float("nan"))
+        return Interval.unbounded(metrics.probability_of_improvement(x, y))
     with _seeded_global_numpy(seed):
         point, ci = library.get_interval_estimates(
             {"p": (x, y)}, metrics.probability_of_improvement, reps=reps,
