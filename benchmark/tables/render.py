@@ -283,7 +283,8 @@ class FindingRow:
     Attributes:
         finding: The claim.
         comparison: Our evidence; None when a method has no results (`missing`).
-        missing: The methods without results.
+        missing: The methods without results, each with the finding's tasks it lacks where it
+            has results on some of them ("oril (missing drawer-open, plate-slide)").
         published: The published averages and their difference, or "-" where not published.
     """
 
@@ -291,6 +292,11 @@ class FindingRow:
     comparison: Comparison | None
     missing: tuple[str, ...]
     published: str
+
+    @property
+    def missing_text(self) -> str:
+        """The "no results for ..." cell, naming what is missing."""
+        return f"no results for {', '.join(self.missing)}"
 
 
 def finding_rows(coll: Collection, paper: dict,
@@ -301,14 +307,26 @@ def finding_rows(coll: Collection, paper: dict,
         published = _published(f, paper)
         xa = coll.suite_scores(f.suite, f.a, f.tasks)
         if f.level is not None:
-            missing = () if xa is not None else (f.a,)
+            missing = () if xa is not None else (_gap(coll, f, f.a),)
             c = None if missing else compare_level(xa, f.level, f.relation, f.margin)
         else:
             xb = coll.suite_scores(f.suite, f.b, f.tasks)
-            missing = tuple(m for m, x in ((f.a, xa), (f.b, xb)) if x is None)
+            missing = tuple(_gap(coll, f, m) for m, x in ((f.a, xa), (f.b, xb)) if x is None)
             c = None if missing else compare(xa, xb, f.relation, f.margin)
         rows.append(FindingRow(f, c, missing, published))
     return rows
+
+
+def _gap(coll: Collection, f: Finding, method: str) -> str:
+    """`method`, with what it lacks for `f` when it has results on some of the finding's tasks."""
+    seeds = coll.seed_scores(f.suite, method)
+    have = set().union(*seeds.values()) if seeds else set()
+    if not have:
+        return method
+    need = f.tasks or protocol_mod.get(f.suite, coll.profile).tasks
+    lacking = [t for t in need if t not in have]
+    return (f"{method} (missing {', '.join(lacking)})" if lacking
+            else f"{method} (no seed has every task)")
 
 
 def _published(f: Finding, paper: dict) -> str:
@@ -348,7 +366,7 @@ def findings_markdown(coll: Collection, paper: dict) -> str:
         label = f"{r.finding.claim} ({r.finding.source})"
         c = r.comparison
         if c is None:
-            out.append(f"| {label} | no results for {', '.join(r.missing)} | | | | | "
+            out.append(f"| {label} | {r.missing_text} | | | | | "
                        f"{r.published} |")
             continue
         diff = stats.Interval(c.diff, c.low, c.high).text(signed=True, digits=1)

@@ -425,7 +425,7 @@ def findings_page(coll: Collection, paper: dict,
                 f'<td>{esc(f.claim)} <small>({esc(f.source)})</small></td><td>{esc(f.suite)}</td>')
         if c is None:
             # One cell per column (no colspan), so that sorting any column finds its cell.
-            body.append(head + f'<td class="none">no results for {esc(", ".join(r.missing))}'
+            body.append(head + f'<td class="none">{esc(r.missing_text)}'
                         '</td><td class="none"></td><td class="none"></td><td class="none"></td>'
                         f'<td class="verdict">no results</td><td>{esc(r.published)}</td></tr>')
             continue

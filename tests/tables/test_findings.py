@@ -82,3 +82,25 @@ def test_a_finding_names_a_method_or_a_level_not_both():
 def test_unknown_relation_refused():
     with pytest.raises(ValueError, match="relation"):
         Finding("x", "y", "doordrawer", "uds", "cuds", "bigger", "ds_table1")
+
+
+def test_a_finding_without_every_task_names_the_tasks_it_lacks():
+    from benchmark.tables.render import finding_rows
+    from benchmark.tables.scores import Collection, Score
+
+    coll = Collection("cpu", {})
+    coll.scores = [Score("multimodal", m, t, 0, 10, 1, 10, True)
+                   for m, t in (("ceborl", "dial-turn"), ("ceborl", "door-open"),
+                                ("oril", "dial-turn"), ("oril", "door-open"))]
+    finding = Finding("CEBORL outperforms ORIL", "test", "multimodal", "ceborl", "oril",
+                      "greater", "eb_table1", tasks=("dial-turn", "door-open", "plate-slide"))
+    (row,) = finding_rows(coll, {}, (finding,))
+    assert row.comparison is None
+    assert row.missing_text == ("no results for ceborl (missing plate-slide), "
+                                "oril (missing plate-slide)")
+    bc = Finding("BC near zero", "test", "multimodal", "bc", "", "at_most", "eb_table1",
+                 tasks=("dial-turn",), level=10.0)
+    assert finding_rows(coll, {}, (bc,))[0].missing_text == "no results for bc"
+    covered = Finding("ORIL on two tasks", "test", "multimodal", "oril", "", "at_most",
+                      "eb_table1", tasks=("dial-turn", "door-open"), level=10.0)
+    assert finding_rows(coll, {}, (covered,))[0].comparison is not None
