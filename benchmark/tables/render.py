@@ -61,7 +61,11 @@ def column_samples(coll: Collection, col: Column,
         got = {k: float(np.mean([s[t] for t in p.tasks])) for k, s in by_seed.items()
                if all(t in s for t in p.tasks)}
     if not got:
-        return NOT_RUN
+        # A task whose only results are stale (a rerun under way) says so, not "not run".
+        tasks = (col.task,) if col.task is not None else p.tasks
+        lacking = [t for t in tasks if not any(t in s for s in by_seed.values())]
+        stale = any((col.suite, method, t) in coll.stale_tasks for t in lacking)
+        return STALE if stale else NOT_RUN
     return np.asarray(list(got.values())), tuple(got), len(p.seeds)
 
 
@@ -284,7 +288,7 @@ class FindingRow:
         finding: The claim.
         comparison: Our evidence; None when a method has no results (`missing`).
         missing: The methods without results, each with the finding's tasks it lacks where it
-            has results on some of them ("oril (missing drawer-open, plate-slide)").
+            has results on some of them ("oril (missing drawer-open, plate-slide [stale])").
         published: The published averages and their difference, or "-" where not published.
     """
 
@@ -318,15 +322,17 @@ def finding_rows(coll: Collection, paper: dict,
 
 
 def _gap(coll: Collection, f: Finding, method: str) -> str:
-    """`method`, with what it lacks for `f` when it has results on some of the finding's tasks."""
+    """`method`, with what it lacks for `f`: the tasks without results, which of them are stale."""
     seeds = coll.seed_scores(f.suite, method)
     have = set().union(*seeds.values()) if seeds else set()
-    if not have:
-        return method
     need = f.tasks or protocol_mod.get(f.suite, coll.profile).tasks
     lacking = [t for t in need if t not in have]
-    return (f"{method} (missing {', '.join(lacking)})" if lacking
-            else f"{method} (no seed has every task)")
+    if not have:
+        return f"{method} (stale results: rerun)" if (f.suite, method) in coll.stale else method
+    if not lacking:
+        return f"{method} (no seed has every task)"
+    return f"{method} (missing " + ", ".join(
+        t + (" [stale]" if (f.suite, method, t) in coll.stale_tasks else "") for t in lacking) + ")"
 
 
 def _published(f: Finding, paper: dict) -> str:

@@ -104,7 +104,27 @@ def test_results_of_an_older_protocol_are_not_scored(toy_results, tmp_path):
     from benchmark.tables.scores import collect
 
     assert ("toy", "random") in collect(results, "smoke").stale
-    assert STALE
+
+
+def test_a_task_whose_only_results_are_stale_says_stale_not_not_run():
+    from benchmark.tables.render import column_samples
+    from benchmark.tables.scores import Collection, Score
+    from benchmark.tables.specs import Column
+
+    coll = Collection("cpu", {("multimodal", "oril"): []})
+    coll.scores = [Score("multimodal", "oril", "dial-turn", 0, 10, 1, 10, True)]
+    coll.stale = {("multimodal", "oril")}
+    coll.stale_tasks = {("multimodal", "oril", "plate-slide")}
+
+    def cell(task: str | None):
+        return column_samples(coll, Column(task or "all", "", "multimodal", task), "oril")
+
+    assert cell("plate-slide") == STALE  # its rerun has not landed yet
+    assert cell("door-open") == NOT_RUN  # never run
+    assert cell(None) == STALE  # the average lacks a stale task
+    assert cell("dial-turn")[0].tolist() == [0.1]
+    coll.stale_tasks = set()
+    assert cell(None) == NOT_RUN
 
 
 @pytest.mark.slow
