@@ -90,8 +90,8 @@ class Collection:
         profile: The profile.
         runs: (suite, method) -> results (for provenance: seeds, code and dataset versions).
         scores: Every `Score` of those results.
-        stale: (suite, method) pairs with results made under another protocol or config.
-        stale_tasks: (suite, method, task) of each such result (task None for a multi-task run).
+        stale_tasks: (suite, method, task) of each result made under another protocol or config
+            (task None for a multi-task run); `stale` has their (suite, method) pairs.
         rejected: Files that failed `check` for any other reason, with their problems.
         origins: (suite, method) -> the `Source.origin` its results came from.
         files: (suite, method, task, seed) of each result in `runs` -> the file it was read from.
@@ -100,11 +100,15 @@ class Collection:
     profile: str
     runs: dict[tuple[str, str], list[RunResult]]
     scores: list[Score] = field(default_factory=list)
-    stale: set[tuple[str, str]] = field(default_factory=set)
     stale_tasks: set[tuple[str, str, str | None]] = field(default_factory=set)
     rejected: dict[Path, list[Problem]] = field(default_factory=dict)
     origins: dict[tuple[str, str], Origin] = field(default_factory=dict)
     files: dict[tuple[str, str, str | None, int], Path] = field(default_factory=dict)
+
+    @property
+    def stale(self) -> set[tuple[str, str]]:
+        """(suite, method) pairs with results made under another protocol or config."""
+        return {(suite, method) for suite, method, _ in self.stale_tasks}
 
     def file_of(self, result: RunResult) -> Path:
         """The file `result` (one of `runs`) was read from."""
@@ -180,7 +184,6 @@ def collect(roots: Path | str | Source | Sequence[Path | str | Source], profile:
                     problems = [Problem("name", f"{result.method!r} already has results of "
                                                 f"origin {coll.origins[key]!r}")]
             if result is not None and problems and all(p.code == "stale" for p in problems):
-                coll.stale.add((result.suite, result.method))
                 coll.stale_tasks.add((result.suite, result.method, result.task))
                 continue
             if problems:

@@ -104,8 +104,7 @@ def test_a_finding_without_every_task_names_the_tasks_it_lacks():
     covered = Finding("ORIL on two tasks", "test", "multimodal", "oril", "", "at_most",
                       "eb_table1", tasks=("dial-turn", "door-open"), level=10.0)
     assert finding_rows(coll, {}, (covered,))[0].comparison is not None
-    coll.stale, coll.stale_tasks = {("multimodal", "oril"), ("multimodal", "bc")}, {
-        ("multimodal", "oril", "plate-slide"), ("multimodal", "bc", "dial-turn")}
+    coll.stale_tasks = {("multimodal", "oril", "plate-slide"), ("multimodal", "bc", "dial-turn")}
     assert finding_rows(coll, {}, (finding,))[0].missing_text == (
         "no results for ceborl (missing plate-slide), oril (missing plate-slide [stale])")
     assert finding_rows(coll, {}, (bc,))[0].missing_text == (

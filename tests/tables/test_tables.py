@@ -113,7 +113,6 @@ def test_a_task_whose_only_results_are_stale_says_stale_not_not_run():
 
     coll = Collection("cpu", {("multimodal", "oril"): []})
     coll.scores = [Score("multimodal", "oril", "dial-turn", 0, 10, 1, 10, True)]
-    coll.stale = {("multimodal", "oril")}
     coll.stale_tasks = {("multimodal", "oril", "plate-slide")}
 
     def cell(task: str | None):
