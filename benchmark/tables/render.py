@@ -63,8 +63,8 @@ def column_samples(coll: Collection, col: Column,
     if not got:
         # A task whose only results are stale (a rerun under way) says so, not "not run".
         tasks = (col.task,) if col.task is not None else p.tasks
-        lacking = [t for t in tasks if not any(t in s for s in by_seed.values())]
-        stale = any((col.suite, method, t) in coll.stale_tasks for t in lacking)
+        stale = any((col.suite, method, t) in coll.stale_tasks
+                    for t in coll.lacking(col.suite, method, tasks))
         return STALE if stale else NOT_RUN
     return np.asarray(list(got.values())), tuple(got), len(p.seeds)
 
@@ -323,12 +323,10 @@ def finding_rows(coll: Collection, paper: dict,
 
 def _gap(coll: Collection, f: Finding, method: str) -> str:
     """`method`, with what it lacks for `f`: the tasks without results, which of them are stale."""
-    seeds = coll.seed_scores(f.suite, method)
-    have = set().union(*seeds.values()) if seeds else set()
     need = f.tasks or protocol_mod.get(f.suite, coll.profile).tasks
-    lacking = [t for t in need if t not in have]
-    if not have:
+    if not coll.seed_scores(f.suite, method):
         return f"{method} (stale results: rerun)" if (f.suite, method) in coll.stale else method
+    lacking = coll.lacking(f.suite, method, need)
     if not lacking:
         return f"{method} (no seed has every task)"
     return f"{method} (missing " + ", ".join(

@@ -136,6 +136,11 @@ class Collection:
                 if all(t in s for t in tasks)]
         return np.asarray(rows) if rows else None
 
+    def lacking(self, suite: str, method: str, tasks: Sequence[str]) -> list[str]:
+        """The tasks of `tasks` that no seed of `method` has a current result for."""
+        have = set().union(*self.seed_scores(suite, method).values())
+        return [t for t in tasks if t not in have]
+
     def curves(self, suite: str, method: str, task: str) -> dict[int, list[tuple[int, float]]]:
         """Seed -> [(step, success rate)] of every checkpoint, in step order."""
         out: dict[int, list[tuple[int, float]]] = defaultdict(list)
