@@ -290,12 +290,15 @@ class FindingRow:
         missing: The methods without results, each with the finding's tasks it lacks where it
             has results on some of them ("oril (missing drawer-open, plate-slide [stale])").
         published: The published averages and their difference, or "-" where not published.
+        note: How this profile's run of the claim differs from the paper's beyond its input
+            (`Finding.state_note` at a state profile), or "".
     """
 
     finding: Finding
     comparison: Comparison | None
     missing: tuple[str, ...]
     published: str
+    note: str = ""
 
     @property
     def missing_text(self) -> str:
@@ -317,7 +320,8 @@ def finding_rows(coll: Collection, paper: dict,
             xb = coll.suite_scores(f.suite, f.b, f.tasks)
             missing = tuple(_gap(coll, f, m) for m, x in ((f.a, xa), (f.b, xb)) if x is None)
             c = None if missing else compare(xa, xb, f.relation, f.margin)
-        rows.append(FindingRow(f, c, missing, published))
+        note = f.state_note if not protocol_mod.get(f.suite, coll.profile).images else ""
+        rows.append(FindingRow(f, c, missing, published, note))
     return rows
 
 
@@ -368,6 +372,8 @@ def findings_markdown(coll: Collection, paper: dict) -> str:
            "|---|---|---|---|---|---|---|"]
     for r in finding_rows(coll, paper):
         label = f"{r.finding.claim} ({r.finding.source})"
+        if r.note:
+            label += f". At this profile: {r.note}"
         c = r.comparison
         if c is None:
             out.append(f"| {label} | {r.missing_text} | | | | | "

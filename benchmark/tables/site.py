@@ -422,7 +422,9 @@ def findings_page(coll: Collection, paper: dict,
         f, c = r.finding, r.comparison
         head = (f'<tr data-claim="{esc(f.claim)}" data-a="{esc(f.a)}" data-b="{esc(f.right)}" '
                 f'data-verdict="{esc(c.verdict if c else "no results")}">'
-                f'<td>{esc(f.claim)} <small>({esc(f.source)})</small></td><td>{esc(f.suite)}</td>')
+                f'<td>{esc(f.claim)} <small>({esc(f.source)})</small>'
+                + (f'<br><small class="note">At this profile: {esc(r.note)}</small>' if r.note
+                   else "") + f'</td><td>{esc(f.suite)}</td>')
         if c is None:
             # One cell per column (no colspan), so that sorting any column finds its cell.
             body.append(head + f'<td class="none">{esc(r.missing_text)}'

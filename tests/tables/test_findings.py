@@ -109,3 +109,21 @@ def test_a_finding_without_every_task_names_the_tasks_it_lacks():
         "no results for ceborl (missing plate-slide), oril (missing plate-slide [stale])")
     assert finding_rows(coll, {}, (bc,))[0].missing_text == (
         "no results for bc (stale results: rerun)")
+
+
+def test_a_d_cql_claim_at_a_state_profile_says_its_reward_is_not_the_papers():
+    from benchmark.tables.render import finding_rows, findings_markdown
+    from benchmark.tables.scores import Collection
+
+    d_cql = [f for f in FINDINGS if "d-cql" in (f.a, f.b)]
+    assert len(d_cql) == 3 and all("39-d states" in f.state_note for f in d_cql)
+    assert not any(f.state_note for f in FINDINGS if "d-cql" not in (f.a, f.b))
+    for profile, images in (("cpu", False), ("smoke", False), ("paper", True)):
+        assert protocol.get("multimodal", profile).images is images
+        rows = finding_rows(Collection(profile, {}), {}, tuple(d_cql))
+        assert all(bool(r.note) is not images for r in rows), profile
+    text = findings_markdown(Collection("cpu", {}), {})
+    line = next(x for x in text.splitlines() if x.startswith("| d-CQL strong on lever-pull"))
+    assert "At this profile: d-CQL's reward is minus the distance between 39-d states" in line
+    assert "At this profile" not in next(x for x in text.splitlines()
+                                         if x.startswith("| ORIL above near zero"))
