@@ -61,6 +61,19 @@ def _seeds(values: list[str] | None) -> list[int] | None:
     return [int(v) for v in values]
 
 
+def _time_left(runs: list, todo: list, results: Path, workers: int) -> str:
+    """``": ~N run-hours ..."`` for the plan summary, from its finished runs; "" without any."""
+    from benchmark.runner.plan import remaining_seconds
+
+    seconds, unknown = remaining_seconds(runs, todo, results) if todo else (0.0, 0)
+    if not seconds:
+        return ""
+    hours = seconds / 3600
+    return (f": ~{hours:.1f} run-hours by the median wall time of each method's finished runs"
+            + (f", {unknown} training(s) with none to go by" if unknown else "")
+            + (f" (~{hours / workers:.1f} h over {workers} workers)" if workers > 1 else ""))
+
+
 @app.command()
 def run(
     profile: Profile = DEFAULT_PROFILE,
@@ -106,7 +119,8 @@ def run(
         ms = _split(methods) or table_methods(s)
         runs += plan(profile, [s], ms, seeds=seed_list, tasks=_split(tasks))
     todo = pending(runs, results)
-    typer.echo(f"{len(runs)} runs planned, {len(runs) - len(todo)} done, {len(todo)} to run")
+    typer.echo(f"{len(runs)} runs planned, {len(runs) - len(todo)} done, {len(todo)} to run"
+               + _time_left(runs, todo, results, 1 if ray else workers))
     old = replaced(todo, results)
     if old and not force:
         for r, problems in old:

@@ -9,6 +9,9 @@ them all.
 
 from __future__ import annotations
 
+import json
+import statistics
+from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -149,3 +152,34 @@ def replaced(runs: Sequence[RunSpec], results_root: Path) -> list[tuple[RunSpec,
             if problems:
                 out.append((r, problems))
     return out
+
+
+def remaining_seconds(runs: Sequence[RunSpec], todo: Sequence[RunSpec],
+                      results_root: Path) -> tuple[float, int]:
+    """What the `todo` runs of a plan will take, by the wall times of its finished runs.
+
+    Each training still to do (one per task-agnostic method and seed, `share_training`) counts
+    the median ``wall_time_s`` of the finished runs of its profile, suite and method in `runs`,
+    as measured on the machines that made them; a run that will resume counts whole.
+
+    Returns:
+        (seconds of the trainings with an estimate, how many trainings have none to go by).
+    """
+    waiting = {r.key for r in todo}
+    walls: dict[tuple[str, str, str], list[float]] = defaultdict(list)
+    for r in runs:
+        if r.key in waiting:
+            continue
+        try:
+            walls[r.profile, r.suite, r.method].append(
+                float(json.loads(r.result_path(results_root).read_text())["wall_time_s"]))
+        except (OSError, ValueError, KeyError, TypeError):  # an estimate, never an error
+            continue
+    seconds, unknown = 0.0, 0
+    for r in share_training(todo):
+        known = walls.get((r.profile, r.suite, r.method))
+        if known:
+            seconds += statistics.median(known)
+        else:
+            unknown += 1
+    return seconds, unknown

@@ -77,3 +77,34 @@ def test_plan_is_seed_major():
     runs = plan("cpu", ["doordrawer"], ["uds", "cuds"], seeds=[0, 1])
     assert [(r.seed, r.method) for r in runs] == [(0, "uds"), (0, "cuds"), (1, "uds"),
                                                   (1, "cuds")]
+
+
+def test_time_left_is_the_median_wall_time_of_each_methods_finished_runs(tmp_path):
+    import json
+
+    from benchmark.runner.cli import _time_left
+    from benchmark.runner.plan import remaining_seconds
+
+    runs = plan("smoke", ["multimodal"], ["bc", "random"], seeds=[0, 1])
+    random = [r for r in runs if r.method == "random"]
+    for r, wall in zip(random[:3], (100.0, 400.0, 200.0), strict=True):
+        r.result_path(tmp_path).parent.mkdir(parents=True, exist_ok=True)
+        r.result_path(tmp_path).write_text(json.dumps({"wall_time_s": wall}))
+    bc0 = next(r for r in runs if r.method == "bc" and r.seed == 0)
+    bc0.result_path(tmp_path).parent.mkdir(parents=True, exist_ok=True)
+    bc0.result_path(tmp_path).write_text(json.dumps({"wall_time_s": 900.0}))
+    done = {r.key for r in random[:3]} | {bc0.key}
+    todo = [r for r in runs if r.key not in done]
+    # random: 7 runs to do at the median 200 s; BC: the 9 remaining per-task runs are two
+    # trainings (one a seed, task-agnostic), each at the one finished run's 900 s.
+    assert remaining_seconds(runs, todo, tmp_path) == (7 * 200.0 + 2 * 900.0, 0)
+    assert _time_left(runs, todo, tmp_path, 2) == (
+        ": ~0.9 run-hours by the median wall time of each method's finished runs "
+        "(~0.4 h over 2 workers)")
+    only_bc = [r for r in todo if r.method == "bc"]
+    bc_runs = [r for r in runs if r.method == "bc"]
+    assert remaining_seconds(bc_runs, only_bc, tmp_path) == (1800.0, 0)
+    assert remaining_seconds(random, random, tmp_path) == (0.0, 10)  # none finished: unknown
+    assert _time_left(random, random, tmp_path, 1) == ""
+    random[2].result_path(tmp_path).write_text("{broken")  # an estimate is never an error
+    assert remaining_seconds(runs, todo, tmp_path) == (7 * 250.0 + 2 * 900.0, 0)
