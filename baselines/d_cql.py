@@ -39,7 +39,9 @@ class Config:
     """CQL settings (App. B.2: lr 3e-4, gamma 0.99, alpha 0.1, 16 samples, ...)."""
 
 
-@method(name="d-cql", config=Config, view="unlabeled", success_examples=True, configs=CONFIGS)
+@method(name="d-cql", config=Config, view="unlabeled", success_examples=True, configs=CONFIGS,
+        on_states="d-CQL's reward is minus the distance between 39-d states, the paper's "
+                  "between 64x64 images")
 def make(config: Config, spec: AgentSpec) -> MultiTaskCQL:
     """Build a d-CQL agent."""
     source = GoalDistance(example_observations(spec), config.goal_batch_size, pixels=spec.images)

@@ -149,6 +149,9 @@ class Method:
     """A registered method: its factory, config class and data request.
 
     Calling a `Method` calls its factory, so ``make(config, spec)`` keeps working after decoration.
+    `on_states` is what the method does differently where a profile learns from states and the
+    paper from images, beyond the observation itself (d-CQL's reward is then a distance between
+    states), or ""; the findings table shows it beside the method's claims at such a profile.
     """
 
     name: str
@@ -156,6 +159,7 @@ class Method:
     config: type
     data: DataRequest
     configs: str | None = None
+    on_states: str = ""
 
     def __call__(self, config: Any, spec: AgentSpec) -> Agent:
         """Build the agent."""
@@ -212,7 +216,7 @@ _REGISTRY: dict[str, Method] = {}
 
 def method(
     name: str, config: type, view: str = "unlabeled", success_examples: bool = False,
-    configs: str | None = None, task_agnostic: bool = False,
+    configs: str | None = None, task_agnostic: bool = False, on_states: str = "",
 ) -> Callable[[Callable[[Any, AgentSpec], Agent]], Method]:
     """Decorator that turns a factory ``make(config, spec) -> Agent`` into a registered `Method`.
 
@@ -225,6 +229,8 @@ def method(
             ``<suite>-<profile>.toml`` (`benchmark.configs`); None: always its defaults.
         task_agnostic: Its training never depends on the run's task (`DataRequest`): in a
             per-task suite one training per seed serves every task.
+        on_states: How the method deviates from the paper's where it learns from states rather
+            than images, beyond the input (`Method.on_states`); "" where it does not.
 
     Raises:
         ValueError: The name is malformed or belongs to another registered factory.
@@ -237,7 +243,8 @@ def method(
                           task_agnostic=task_agnostic)
 
     def wrap(make: Callable[[Any, AgentSpec], Agent]) -> Method:
-        m = Method(name=name, make=make, config=config, data=request, configs=configs)
+        m = Method(name=name, make=make, config=config, data=request, configs=configs,
+                   on_states=on_states)
         owner = methods().get(name)
         if owner is not None and owner != m.target:
             raise ValueError(f"method name {name!r} belongs to the installed method {owner}; "

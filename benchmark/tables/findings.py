@@ -52,10 +52,6 @@ class Finding:
             and the published `paper_column`. With tasks, the published value is the mean of the
             published task columns.
         level: A success level in percent to compare `a` against, instead of method `b`.
-        state_note: What a side of the claim does differently where the profile learns from
-            states and the paper from images (``Protocol.images`` False), beyond the
-            observation itself; the findings table shows it beside the claim at such a profile,
-            so a verdict there is not read as one on the paper's method.
     """
 
     claim: str
@@ -70,7 +66,6 @@ class Finding:
     paper_percent: float = 1.0
     tasks: tuple[str, ...] = ()
     level: float | None = None
-    state_note: str = ""
 
     def __post_init__(self) -> None:
         if self.relation not in RELATIONS:
@@ -91,18 +86,11 @@ _DS3 = "data-sharing paper, Sec. 5, Table 3 (Meta-World)"
 _DS4 = "data-sharing paper, Sec. 5, Table 4 (Meta-World)"
 
 
-#: d-CQL's reward is a distance between observations (baselines/d_cql.py): where the profile
-#: learns from states it is another reward than the paper's, not only another input.
-_D_CQL_ON_STATES = ("d-CQL's reward is minus the distance between 39-d states, the paper's "
-                    "between 64x64 images")
-
-
 def _eb(claim: str, b: str = "", *, a: str = "ceborl", relation: str = "greater",
         tasks: tuple[str, ...] = (), level: float | None = None) -> Finding:
     """A claim of the example-based paper's Table 1 (published in fractions, "all")."""
-    note = _D_CQL_ON_STATES if "d-cql" in (a, b) else ""
     return Finding(claim, _EB1, "multimodal", a, b, relation, "eb_table1", paper_column="all",
-                   paper_percent=100.0, tasks=tasks, level=level, state_note=note)
+                   paper_percent=100.0, tasks=tasks, level=level)
 
 
 #: Tasks of the example-based paper's multimodal Table 1, and of the data-sharing paper's

@@ -19,7 +19,7 @@ import numpy as np
 
 from benchmark import paths, stats
 from benchmark import protocol as protocol_mod
-from benchmark.agent import methods
+from benchmark.agent import load_method, methods
 from benchmark.results import RESULTS_ROOT
 from benchmark.tables.findings import FINDINGS, Comparison, Finding, compare, compare_level
 from benchmark.tables.scores import Collection, collect
@@ -291,7 +291,7 @@ class FindingRow:
             has results on some of them ("oril (missing drawer-open, plate-slide [stale])").
         published: The published averages and their difference, or "-" where not published.
         note: How this profile's run of the claim differs from the paper's beyond its input
-            (`Finding.state_note` at a state profile), or "".
+            (its methods' `Method.on_states` at a state profile), or "".
     """
 
     finding: Finding
@@ -320,9 +320,16 @@ def finding_rows(coll: Collection, paper: dict,
             xb = coll.suite_scores(f.suite, f.b, f.tasks)
             missing = tuple(_gap(coll, f, m) for m, x in ((f.a, xa), (f.b, xb)) if x is None)
             c = None if missing else compare(xa, xb, f.relation, f.margin)
-        note = f.state_note if not protocol_mod.get(f.suite, coll.profile).images else ""
+        note = "" if protocol_mod.get(f.suite, coll.profile).images else _on_states(f)
         rows.append(FindingRow(f, c, missing, published, note))
     return rows
+
+
+def _on_states(f: Finding) -> str:
+    """What `f`'s registered methods do differently on states (`Method.on_states`), joined."""
+    installed = methods()
+    return "; ".join(n for n in (load_method(m).on_states for m in (f.a, f.b)
+                                 if m in installed) if n)
 
 
 def _gap(coll: Collection, f: Finding, method: str) -> str:

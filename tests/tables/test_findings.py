@@ -112,12 +112,15 @@ def test_a_finding_without_every_task_names_the_tasks_it_lacks():
 
 
 def test_a_d_cql_claim_at_a_state_profile_says_its_reward_is_not_the_papers():
+    from benchmark.agent import load_method
     from benchmark.tables.render import finding_rows, findings_markdown
     from benchmark.tables.scores import Collection
 
+    assert "39-d states" in load_method("d-cql").on_states
     d_cql = [f for f in FINDINGS if "d-cql" in (f.a, f.b)]
-    assert len(d_cql) == 3 and all("39-d states" in f.state_note for f in d_cql)
-    assert not any(f.state_note for f in FINDINGS if "d-cql" not in (f.a, f.b))
+    others = tuple(f for f in FINDINGS if "d-cql" not in (f.a, f.b))
+    assert len(d_cql) == 3
+    assert not any(r.note for r in finding_rows(Collection("cpu", {}), {}, others))
     for profile, images in (("cpu", False), ("smoke", False), ("paper", True)):
         assert protocol.get("multimodal", profile).images is images
         rows = finding_rows(Collection(profile, {}), {}, tuple(d_cql))
