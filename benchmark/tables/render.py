@@ -310,6 +310,7 @@ def finding_rows(coll: Collection, paper: dict,
                  findings: tuple[Finding, ...] = FINDINGS) -> list[FindingRow]:
     """Each finding with our comparison (`findings.compare`) and the paper's difference."""
     rows = []
+    installed = methods()
     for f in findings:
         published = _published(f, paper)
         xa = coll.suite_scores(f.suite, f.a, f.tasks)
@@ -320,14 +321,14 @@ def finding_rows(coll: Collection, paper: dict,
             xb = coll.suite_scores(f.suite, f.b, f.tasks)
             missing = tuple(_gap(coll, f, m) for m, x in ((f.a, xa), (f.b, xb)) if x is None)
             c = None if missing else compare(xa, xb, f.relation, f.margin)
-        note = "" if protocol_mod.get(f.suite, coll.profile).images else _on_states(f)
+        note = ("" if protocol_mod.get(f.suite, coll.profile).images
+                else _on_states(f, installed))
         rows.append(FindingRow(f, c, missing, published, note))
     return rows
 
 
-def _on_states(f: Finding) -> str:
-    """What `f`'s registered methods do differently on states (`Method.on_states`), joined."""
-    installed = methods()
+def _on_states(f: Finding, installed: dict[str, str]) -> str:
+    """What `f`'s `installed` methods do differently on states (`Method.on_states`), joined."""
     return "; ".join(n for n in (load_method(m).on_states for m in (f.a, f.b)
                                  if m in installed) if n)
 
