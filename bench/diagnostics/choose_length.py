@@ -16,9 +16,11 @@ over the group's runs of the success rate (percent) over the checkpoints L - (sc
 L: what the protocol would report at length L. L is *stable* when, for every later L' up to the
 end of the shortest curve, |S_g,t(L') - S_g,t(L)| <= ``--tol`` for every group and task, and at
 least ``--lookahead`` updates of curve follow L (a length at the end of a curve is stable only
-trivially). The chosen length is the shortest stable L. The tolerance is a choice: with 3
-checkpoints x 10 episodes per seed, a rate near 50% has a standard error of ~9 points per seed
-(binomial), ~6.5 over 2 seeds, so 15 points is a little over 2 standard errors.
+trivially). ``--after N`` admits only lengths whose scored checkpoints all come after update N
+(AntMaze's 40k behaviour-cloning warm-up). The chosen length is the shortest stable L. The
+tolerance is a choice: with 3 checkpoints x 10 episodes per seed, a rate near 50% has a
+standard error of ~9 points per seed (binomial), ~6.5 over 2 seeds, so 15 points is a little
+over 2 standard errors.
 
 Prints the matrix of max deviations (per group, over its tasks) for every candidate L and the
 choice; ``--json`` writes the same numbers.
@@ -94,7 +96,10 @@ def analyse(groups: dict[str, list[dict[int, dict[str, list[bool]]]]], args: arg
     # deviation[g][L] = max over tasks and L' >= L of |S(L') - S(L)|
     deviation = {g: {L: max(abs(s[t][L2] - s[t][L]) for t in s for L2 in lengths if L2 >= L)
                      for L in lengths} for g, s in table.items()}
-    candidates = [L for L in lengths if end - L >= args.lookahead]
+    # A candidate's scored window lies wholly after --after updates (a warm-up the method's own
+    # objective does not yet train: scoring it would score the warm-up).
+    candidates = [L for L in lengths if end - L >= args.lookahead
+                  and L - (args.scored - 1) * args.every > args.after]
     stable = [L for L in candidates if all(deviation[g][L] <= args.tol for g in deviation)]
     return lengths, table, deviation, candidates, stable
 
@@ -110,6 +115,8 @@ def main() -> None:
     ap.add_argument("--tol", type=float, default=15.0, help="stability tolerance (points)")
     ap.add_argument("--lookahead", type=int, default=20000,
                     help="updates of curve that must follow a stable length")
+    ap.add_argument("--after", type=int, default=0, metavar="N",
+                    help="candidates' scored checkpoints all come after update N (a warm-up)")
     ap.add_argument("--json", type=Path, help="write the matrix and the choice here")
     ap.add_argument("--data", type=Path, default=DATA_DIR, help="folder of the JSONL logs")
     ap.add_argument("--rule", nargs="?", const="doordrawer", choices=sorted(RULES),
@@ -158,7 +165,7 @@ def main() -> None:
     print(f"\nchosen length: {chosen:,}" if chosen else "\nno stable length within these curves")
     if args.json:
         out = {"groups": run_names, "every": args.every, "scored": args.scored, "tol": args.tol,
-               "lookahead": args.lookahead, "end": end, "scores": table,
+               "lookahead": args.lookahead, "after": args.after, "end": end, "scores": table,
                "deviation": deviation, "stable": stable, "chosen": chosen,
                "rule_step": rule_step}
         write_atomic(args.json, json.dumps(out, indent=1) + "\n")

@@ -47,6 +47,17 @@ def test_the_first_length_after_which_scores_stay_within_the_tolerance(tmp_path)
     assert _choose(tmp_path, "m=s0,s1", tol=10)["chosen"] == 40000  # the plateau's first window
 
 
+def test_after_admits_only_lengths_scored_wholly_past_a_warm_up(tmp_path):
+    # 0/10 through a 40k warm-up and after it: flat, so stable from the first window (15k) ...
+    _log(tmp_path, "s0", {s: (0, 0) for s in range(5000, 80001, 5000)})
+    assert _choose(tmp_path, "m=s0")["chosen"] == 15000
+    # ... but with --after 40000 the first window of 3 wholly past it is 45k, 50k, 55k
+    got = _choose(tmp_path, "m=s0", extra=("--after", "40000"))
+    assert (got["after"], got["chosen"], got["stable"][0]) == (40000, 55000, 55000)
+    got = _choose(tmp_path, "m=s0", rule=True, extra=("--after", "75000"))
+    assert got["chosen"] is None  # no window past 75k leaves 20k of lookahead
+
+
 def test_a_curve_that_keeps_swinging_has_no_stable_length(tmp_path):
     steps = range(5000, 60001, 5000)
     _log(tmp_path, "s0", {s: (10 if (s // 5000) % 6 < 3 else 0, 5) for s in steps})
