@@ -107,6 +107,11 @@ class TrainConfig:
     threads: int = 1
     """torch intra-op threads (1: fastest on the 2-core machine, which runs other jobs too;
     results are bitwise reproducible for a fixed count only)."""
+    alive_bonus: float = 0.0
+    """Added to the learner's reward on every step that does not end in a fall (Ant-v5's
+    ``healthy_reward`` is 1.0). 0 in v1 (OGBench's directional reward alone), whose reacher fell
+    in 8 of its 10 final evaluation episodes and left 41% of antmaze/medium-v1's rows upside down
+    (docs/diagnostics/antmaze.md). Returns in the curve stay the velocity alone."""
     task: GoalTask = field(default_factory=GoalTask)
     """The goal stream (`benchmark.envs.antmaze.ant.GoalTask`)."""
     sac: sac.Config = field(default_factory=sac.Config)
@@ -374,7 +379,8 @@ class Trainer:
             else:
                 action = self.learner.act(obs, deterministic=False)
             next_obs, reward, terminated, truncated, info = env.step(action)
-            self.buffer.add(observations=obs, actions=action, rewards=reward,
+            learned = reward + (0.0 if terminated else cfg.alive_bonus)
+            self.buffer.add(observations=obs, actions=action, rewards=learned,
                             next_observations=next_obs, terminated=float(terminated))
             self.step += 1
             if self.step >= cfg.random_steps:

@@ -161,6 +161,28 @@ def test_a_published_policy_with_wrong_bytes_is_refused(tool, tmp_path):
         ant.GoalReacher.load(tmp_path / "out")
 
 
+def test_the_alive_bonus_is_learned_on_steps_that_do_not_fall_and_not_reported(tool, tmp_path):
+    # Random actions only (no update), so both runs walk the same steps; a random ant falls
+    # within a few hundred (v1's first 20k steps: 230 episodes, all ended by a fall).
+    text = TINY.replace("total_steps = 240", "total_steps = 400").replace(
+        "random_steps = 60", "random_steps = 400").replace("episode_steps = 40",
+                                                           "episode_steps = 400")
+    runs = {}
+    for bonus in (0.0, 1.0):
+        spec = _spec(tool, tmp_path, text.replace("[training]\n",
+                                                  f"[training]\nalive_bonus = {bonus}\n"))
+        assert spec.training.alive_bonus == bonus
+        runs[bonus] = tool.Trainer(spec, tmp_path / f"run{bonus}", log=lambda m: None)
+        assert runs[bonus].train()
+    plain, bonus = (runs[b].buffer.data for b in (0.0, 1.0))
+    rows = runs[0.0].buffer.rows
+    fell = plain["terminated"][:rows] == 1.0
+    assert fell.any() and (~fell).any()
+    np.testing.assert_array_equal(bonus["observations"][:rows], plain["observations"][:rows])
+    np.testing.assert_allclose(bonus["rewards"][:rows], plain["rewards"][:rows] + ~fell, atol=1e-6)
+    assert _curve(tmp_path / "run0.0")[-1]["train"] == _curve(tmp_path / "run1.0")[-1]["train"]
+
+
 @pytest.mark.parametrize("bad, match", [
     ("[training.sac]\nhiden_dims = [32]", "no field 'hiden_dims'"),
     ("[training]\nbatch_size = 2.5", "batch_size"),
