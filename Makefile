@@ -34,8 +34,9 @@ bench:
 data:  ## generate (or download) and verify the door/drawer datasets
 	$(PY) -m benchmark.cli datasets get doordrawer/multitask-v1 doordrawer/multitask-tiny-v1 --workers $(WORKERS)
 
-ant-reacher:  ## train (or resume) the AntMaze goal reacher and publish it into datasets/antmaze/ant-goal-reacher-v1/ (hours on CPU)
-	$(PY) tools/train_ant_reacher.py antmaze/ant-goal-reacher-v1
+REACHER ?= antmaze/ant-goal-reacher-v2
+ant-reacher:  ## train (or resume) the AntMaze goal reacher REACHER (default v2) and publish it into datasets/$(REACHER)/ (hours on CPU)
+	$(PY) tools/train_ant_reacher.py $(REACHER)
 
 antmaze-data:  ## generate the AntMaze datasets (needs `make ant-reacher` first) and print their card figures (~25 min per 1M transitions per worker)
 	$(PY) -m benchmark.cli datasets get antmaze/medium-v1 antmaze/large-v1 antmaze/medium-tiny-v1 antmaze/large-tiny-v1 --workers $(WORKERS)

@@ -75,7 +75,7 @@ def test_actions_are_the_reachers_toward_the_waypoint_plus_clipped_noise(roller)
     ep = roller.rollout("goal-16-20", Behaviour("expert"), 4)
     state = ep.observations[0, :29].astype(np.float64)
     waypoint = roller.planner.waypoint(state[:2], MEDIUM.goal_xy("goal-16-20"))
-    want = roller.reacher.act(ant.policy_observation(state, waypoint))
+    want = roller.reacher().act(ant.policy_observation(state, waypoint))
     np.testing.assert_allclose(ep.actions[0], want, atol=1e-5)
     noisy = roller.rollout("goal-16-20", Behaviour("expert", noise=5.0), 4)
     assert np.abs(noisy.actions).max() == 1.0 and not np.array_equal(noisy.actions, ep.actions)
@@ -89,3 +89,19 @@ def test_a_missing_reacher_names_the_file_and_the_command(monkeypatch, tmp_path)
     roller.rollout("goal-20-4", Behaviour("random"), 0)  # needs nothing trained
     with pytest.raises(MissingReacherError, match="manifest.json does not exist.*make ant-reacher"):
         roller.rollout("goal-20-4", Behaviour("diverse", noise=0.2), 0)
+
+
+def test_the_behaviour_names_its_reacher_version(monkeypatch, tmp_path):
+    from benchmark import paths
+
+    monkeypatch.setattr(paths, "datasets_root", lambda: tmp_path)
+    roller = envs.make_roller("antmaze-medium")
+    with pytest.raises(MissingReacherError, match="ant-goal-reacher-v2/manifest.json does not"):
+        roller.rollout("goal-20-4", Behaviour("diverse", params=(("reacher", 2.0),)), 0)
+    with pytest.raises(MissingReacherError, match="ant-goal-reacher-v1/manifest.json does not"):
+        roller.rollout("goal-20-4", Behaviour("expert"), 0)
+    for bad in (0.0, 1.5):
+        with pytest.raises(ValueError, match="reacher must be an artifact version"):
+            roller.rollout("goal-20-4", Behaviour("diverse", params=(("reacher", bad),)), 0)
+    with pytest.raises(ValueError, match="reacher"):  # random walks without one
+        roller.rollout("goal-20-4", Behaviour("random", params=(("reacher", 2.0),)), 0)

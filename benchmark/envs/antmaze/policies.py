@@ -9,7 +9,8 @@ collected by a learned goal-reaching ant steered by a waypoint planner over the 
 timeout every 1000 steps and optional action noise N(0, 0.2^2); the "diverse" sets start at random
 cells and walk to random goals. Ours: `benchmark.envs.antmaze.maze.WaypointPlanner` (D4RL's
 controller) gives the next waypoint, the goal reacher (`benchmark.envs.antmaze.ant.GoalReacher`,
-the versioned artifact `REACHER_ID`) walks to it, and ``noise`` is the std of Gaussian noise added
+the versioned artifact ``antmaze/ant-goal-reacher-v<reacher>``, param ``reacher``, default 1:
+`REACHER_ID`) walks to it, and ``noise`` is the std of Gaussian noise added
 to its action before clipping to [-1, 1] (D4RL's 0.2 where a spec asks for it).
 
 Behaviours (``Behaviour.policy``):
@@ -34,10 +35,14 @@ Behaviours (``Behaviour.policy``):
     ant keeps earning that task's reward). Needs nothing trained: the tiny datasets use it, which
     makes them plumbing fixtures with rewards of every task, not small copies of the real data.
 
-The low-level policy is pluggable: ``Roller(reacher=...)`` takes any `GoalReacher` (tests pass a
-small random network); by default the reacher is read from its artifact the first time a behaviour
-needs it, and a missing artifact is an error naming the missing file and the command that makes it
-(`MissingReacherError`).
+``diverse`` and ``expert`` take ``reacher`` = N (default 1): the version of the goal-reacher
+artifact that walks, so a dataset spec names the reacher its data were made with (v1 falls in
+most episodes; v2 was trained with an alive bonus, ``tools/train_ant_reacher.py``).
+
+The low-level policy is pluggable: ``Roller(reacher=...)`` takes any `GoalReacher` for every
+version (tests pass a small random network); by default each version is read from its artifact
+the first time a behaviour needs it, and a missing artifact is an error naming the missing file
+and the command that makes it (`MissingReacherError`).
 
 Seeding: ``seed`` is passed to ``env.reset(seed=seed)``; the behaviour's own draws (start cell,
 goals, noise, random actions) come from ``np.random.default_rng(np.random.SeedSequence(seed)
@@ -77,7 +82,7 @@ from benchmark.errors import RewardlessError
 POLICIES = ("diverse", "expert", "random")
 """Behaviour policy names the AntMaze domains understand."""
 
-_PARAMS = {"diverse": {"goal_steps"}, "expert": {"random_start"},
+_PARAMS = {"diverse": {"goal_steps", "reacher"}, "expert": {"random_start", "reacher"},
            "random": {"random_start", "start_goal"}}
 _NEEDS_REACHER = {"diverse", "expert"}
 #: A start cell is drawn at most this often before the first allowed cell in map order is taken
@@ -94,7 +99,8 @@ class Roller:
 
     Args:
         images: Must be False.
-        reacher: The low-level goal reacher; None: read from `REACHER_ID` when first needed.
+        reacher: The low-level goal reacher of every version; None: each version read from its
+            artifact when first needed (`load_published_reacher`).
     """
 
     env_class: ClassVar[type[AntMazeEnv]] = AntMazeEnv
@@ -104,15 +110,18 @@ class Roller:
         self.maze = self.env.maze
         self.planner = WaypointPlanner(self.maze)
         self._reacher = reacher
+        self._published: dict[str, GoalReacher] = {}
         self._free = self.maze.free_cells()
         self.goal_stats = {"reached": 0, "unreached": 0}
 
-    @property
-    def reacher(self) -> GoalReacher:
-        """The goal reacher (read from its artifact, sha256 checked, on first use)."""
-        if self._reacher is None:
-            self._reacher = load_published_reacher()
-        return self._reacher
+    def reacher(self, version: int = 1) -> GoalReacher:
+        """The goal reacher of artifact version `version` (read, sha256 checked, on first use)."""
+        if self._reacher is not None:
+            return self._reacher
+        artifact = reacher_id(version)
+        if artifact not in self._published:
+            self._published[artifact] = load_published_reacher(artifact)
+        return self._published[artifact]
 
     def rollout(self, task: str, behaviour: Behaviour, seed: int) -> Episode:
         """Run one episode of `behaviour` on `task` from ``reset(seed=seed)`` (module docstring).
@@ -122,7 +131,8 @@ class Roller:
             MissingReacherError: The behaviour needs the trained reacher and it does not exist.
         """
         behaviour.check(f"antmaze-{self.maze.name}", task, self.maze.tasks, _PARAMS)
-        reacher = self.reacher if behaviour.policy in _NEEDS_REACHER else None
+        reacher = (self.reacher(_version(behaviour)) if behaviour.policy in _NEEDS_REACHER
+                   else None)
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
         goal_cell = self.maze.goal_cells[task]
         start = self._start(behaviour, rng, goal_cell)
@@ -214,8 +224,21 @@ class _GoalStream:
         self.roller.goal_stats["reached" if self._arrived(xy) else "unreached"] += 1
 
 
-def load_published_reacher() -> GoalReacher:
-    """The published goal reacher `REACHER_ID`, sha256 checked.
+def reacher_id(version: int) -> str:
+    """The artifact id of goal-reacher version `version` (1: `REACHER_ID`)."""
+    return REACHER_ID.rsplit("-v", 1)[0] + f"-v{version}"
+
+
+def _version(behaviour: Behaviour) -> int:
+    version = behaviour.param("reacher", 1)
+    if version != int(version) or version < 1:
+        raise ValueError(f"{behaviour.policy}: reacher must be an artifact version >= 1, "
+                         f"not {version:g}")
+    return int(version)
+
+
+def load_published_reacher(artifact: str = REACHER_ID) -> GoalReacher:
+    """The published goal reacher `artifact` (default `REACHER_ID`), sha256 checked.
 
     Raises:
         MissingReacherError: Its manifest or weights are missing (not trained yet), naming the
@@ -223,13 +246,13 @@ def load_published_reacher() -> GoalReacher:
     """
     from benchmark import paths
 
-    folder = paths.datasets_root() / REACHER_ID
+    folder = paths.datasets_root() / artifact
     for name in (MANIFEST_FILE, POLICY_FILE):
         if not (folder / name).is_file():
             raise MissingReacherError(
                 f"{folder / name} does not exist: the AntMaze behaviour needs the trained goal "
-                f"reacher {REACHER_ID}; make it with `make ant-reacher` (python "
-                f"tools/train_ant_reacher.py {REACHER_ID}, hours on CPU), see its card.md")
+                f"reacher {artifact}; make it with `make ant-reacher REACHER={artifact}` "
+                f"(python tools/train_ant_reacher.py {artifact}, hours on CPU), see its card.md")
     return GoalReacher.load(folder)
 
 
