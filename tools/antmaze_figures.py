@@ -5,7 +5,10 @@
 Reads the generated dataset through the oracle view (`benchmark.data.load`) and prints, as
 markdown for the card: per task, its episodes, transitions, terminated (reward-1) endings and the
 rows whose reward for that task is 1, split by the data they sit in (the task's own share or the
-other tasks'); and the visited cells as a grid of transition counts. It writes the same grid as a
+other tasks'); the rows where the ant lies upside down (`benchmark.envs.antmaze.ant.upside_down`:
+a fallen ant that stays fallen until its episode's end, since the maze env, like D4RL's, does not
+end an episode on a fall) and the episodes with such a row; and the visited cells as a grid of
+transition counts. It writes the same grid as a
 heat map, ``coverage.png``, into the dataset's folder under ``datasets/``. With
 ``--goal-episodes N`` it also rolls N episodes of each group's first behaviour with the domain's
 roller (seeds disjoint from the data's: odd) and reports the planner + ant success at reaching
@@ -25,6 +28,7 @@ import numpy as np  # noqa: E402
 
 from benchmark import envs, paths  # noqa: E402
 from benchmark.data import get_spec, load, views  # noqa: E402
+from benchmark.envs.antmaze.ant import upside_down  # noqa: E402
 from benchmark.envs.antmaze.env import EPISODE_STEPS  # noqa: E402
 from benchmark.envs.antmaze.maze import MAZES  # noqa: E402
 
@@ -41,6 +45,15 @@ def reward_counts(data) -> list[str]:
                     f"{int(data.terminated[own].sum())} | {int(data.truncated[own].sum())} | "
                     f"{int((hit & own).sum())} | {int((hit & ~own).sum())} |")
     return rows
+
+
+def fallen(data) -> str:
+    """A line: rows with the ant upside down, and episodes that have any, of the whole data."""
+    down = np.array([upside_down(o) for o in data.observations], bool)
+    episodes = np.unique(data.episode_ids)
+    with_fall = np.unique(data.episode_ids[down])
+    return (f"upside down: {int(down.sum())} of {len(down)} rows ({100 * down.mean():.1f}%), in "
+            f"{len(with_fall)} of {len(episodes)} episodes")
 
 
 def coverage(data, maze) -> np.ndarray:
@@ -127,6 +140,7 @@ def main(argv: list[str] | None = None) -> None:
     maze = MAZES[spec.domain.removeprefix("antmaze-")]
     data = load(args.dataset_id, views.oracle(), root=args.root)
     print("\n".join(reward_counts(data)) + "\n")
+    print(fallen(data) + "\n")
     grid = coverage(data, maze)
     visited = int((grid > 0).sum())
     print(f"visited {visited} of {len(maze.free_cells())} free cells\n")

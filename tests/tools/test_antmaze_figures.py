@@ -47,3 +47,13 @@ def test_reward_counts_split_own_and_shared_rows(tool, data):
         assert int(cells[3]) == int(data.terminated[own].sum())
         assert (int(cells[5]), int(cells[6])) == ((hits & own).sum(), (hits & ~own).sum())
         assert int(cells[5]) + int(cells[6]) == int(data.rewards[:, t].sum())
+
+
+def test_fallen_counts_the_rows_with_the_ant_on_its_back(tool, data):
+    line = tool.fallen(data)
+    up = 1 - 2 * (data.observations[:, 4] ** 2 + data.observations[:, 5] ** 2)  # quaternion
+    down = up < 0
+    assert down.any()  # the tiny data's random ants fall
+    assert line.startswith(f"upside down: {int(down.sum())} of {len(data)} rows")
+    assert line.endswith(f"in {len(np.unique(data.episode_ids[down]))} of "
+                         f"{len(np.unique(data.episode_ids))} episodes")
