@@ -105,3 +105,22 @@ def test_the_behaviour_names_its_reacher_version(monkeypatch, tmp_path):
             roller.rollout("goal-20-4", Behaviour("diverse", params=(("reacher", bad),)), 0)
     with pytest.raises(ValueError, match="reacher"):  # random walks without one
         roller.rollout("goal-20-4", Behaviour("random", params=(("reacher", 2.0),)), 0)
+
+
+def test_end_on_fall_truncates_the_step_the_ant_lands_on_its_back(roller):
+    plain, cut = Behaviour("random"), Behaviour("random", params=(("end_on_fall", 1.0),))
+    for seed in range(40):  # a random ant lands on its back within 1000 steps in most episodes
+        whole = roller.rollout("goal-0-16", plain, seed)
+        down = [ant.upside_down(s) for s in whole.observations[1:]]
+        if any(down):
+            break
+    else:
+        pytest.fail("no random episode of 40 fell")
+    fall = down.index(True) + 1  # transitions up to and including the fall
+    ep = roller.rollout("goal-0-16", cut, seed)
+    assert len(ep.actions) == fall < len(whole.actions)
+    assert ep.truncated[-1] and not ep.truncated[:-1].any() and not ep.terminated.any()
+    np.testing.assert_array_equal(ep.observations, whole.observations[:fall + 1])
+    np.testing.assert_array_equal(ep.actions, whole.actions[:fall])
+    with pytest.raises(ValueError, match="end_on_fall must be 0 or 1"):
+        roller.rollout("goal-0-16", Behaviour("random", params=(("end_on_fall", 2.0),)), 0)

@@ -35,6 +35,11 @@ Behaviours (``Behaviour.policy``):
     ant keeps earning that task's reward). Needs nothing trained: the tiny datasets use it, which
     makes them plumbing fixtures with rewards of every task, not small copies of the real data.
 
+Every behaviour takes ``end_on_fall`` = 1 (default 0): the episode is truncated at the first step
+that leaves the ant upside down (`benchmark.envs.antmaze.ant.upside_down`), as the reacher's
+training env ends one. The maze env, like D4RL's, does not end an episode on a fall, so without it
+a fallen ant lies on its back until the 1000-step timeout: 41% of the rows of ``medium-v1``.
+
 ``diverse`` and ``expert`` take ``reacher`` = N (default 1): the version of the goal-reacher
 artifact that walks, so a dataset spec names the reacher its data were made with (v1 falls in
 most episodes; v2 was trained with an alive bonus, ``tools/train_ant_reacher.py``).
@@ -68,6 +73,7 @@ from benchmark.envs.antmaze.ant import (
     REACHER_ID,
     GoalReacher,
     policy_observation,
+    upside_down,
 )
 from benchmark.envs.antmaze.env import (
     EPISODE_STEPS,
@@ -82,8 +88,9 @@ from benchmark.errors import RewardlessError
 POLICIES = ("diverse", "expert", "random")
 """Behaviour policy names the AntMaze domains understand."""
 
-_PARAMS = {"diverse": {"goal_steps", "reacher"}, "expert": {"random_start", "reacher"},
-           "random": {"random_start", "start_goal"}}
+_PARAMS = {"diverse": {"goal_steps", "reacher", "end_on_fall"},
+           "expert": {"random_start", "reacher", "end_on_fall"},
+           "random": {"random_start", "start_goal", "end_on_fall"}}
 _NEEDS_REACHER = {"diverse", "expert"}
 #: A start cell is drawn at most this often before the first allowed cell in map order is taken
 #: (every maze has far more free cells than the one excluded, so this bound is never reached).
@@ -158,7 +165,10 @@ class Roller:
                     a = a + rng.normal(0.0, noise, size=a.shape)
                 return np.clip(a, -1.0, 1.0).astype(np.float32)
 
-        episode = record_episode(env, act, obs, EPISODE_STEPS,
+        end_on_fall = behaviour.param("end_on_fall", 0)
+        if end_on_fall not in (0, 1):
+            raise ValueError(f"{behaviour.policy}: end_on_fall must be 0 or 1, not {end_on_fall:g}")
+        episode = record_episode(_EndOnFall(env) if end_on_fall else env, act, obs, EPISODE_STEPS,
                                  task_id=self.maze.tasks.index(task), reset_seed=seed,
                                  policy=behaviour.name)
         if behaviour.policy != "random":
@@ -186,6 +196,17 @@ class Roller:
             if cell != exclude:
                 return cell
         return next(c for c in self._free if c != exclude)
+
+
+class _EndOnFall:
+    """The env as `record_episode` steps it, truncating the step that leaves the ant upside down."""
+
+    def __init__(self, env: AntMazeEnv) -> None:
+        self.env = env
+
+    def step(self, action: np.ndarray) -> tuple:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated or upside_down(self.env.state), info
 
 
 class _GoalStream:
