@@ -34,14 +34,14 @@ bench:
 data:  ## generate (or download) and verify the door/drawer datasets
 	$(PY) -m benchmark.cli datasets get doordrawer/multitask-v1 doordrawer/multitask-tiny-v1 --workers $(WORKERS)
 
-REACHER ?= antmaze/ant-goal-reacher-v2
-ant-reacher:  ## train (or resume) the AntMaze goal reacher REACHER (default v2) and publish it into datasets/$(REACHER)/ (hours on CPU)
+REACHER ?= antmaze/ant-goal-reacher-v1
+ant-reacher:  ## train (or resume) the AntMaze goal reacher REACHER (default v1, the one the v2 data use) and publish it into datasets/$(REACHER)/ (hours on CPU)
 	$(PY) tools/train_ant_reacher.py $(REACHER)
 
 antmaze-data:  ## generate the AntMaze datasets (needs `make ant-reacher` first) and print their card figures (~25 min per 1M transitions per worker)
-	$(PY) -m benchmark.cli datasets get antmaze/medium-v1 antmaze/large-v1 antmaze/medium-tiny-v1 antmaze/large-tiny-v1 --workers $(WORKERS)
-	$(PY) tools/antmaze_figures.py antmaze/medium-v1 --goal-episodes 20
-	$(PY) tools/antmaze_figures.py antmaze/large-v1 --goal-episodes 20
+	$(PY) -m benchmark.cli datasets get antmaze/medium-v2 antmaze/large-v2 antmaze/medium-tiny-v1 antmaze/large-tiny-v1 --workers $(WORKERS)
+	$(PY) tools/antmaze_figures.py antmaze/medium-v2 --goal-episodes 20
+	$(PY) tools/antmaze_figures.py antmaze/large-v2 --goal-episodes 20
 
 tables:  ## render every table from existing results only (seconds)
 	$(PY) -m benchmark.cli tables --profile $(PROFILE)

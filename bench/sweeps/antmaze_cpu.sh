@@ -7,7 +7,7 @@
 # (runs/checkpoints/, committed with -f at the end of a session so the next one continues it).
 # The protocol's length is provisional until the curves of docs/diagnostics/antmaze.md choose
 # it: results of another length are stale, and --force (kept under history/) replaces them.
-# Needs the suite's data in the cache (rewardless datasets get antmaze/medium-v1).
+# Needs the suite's data in the cache (rewardless datasets get antmaze/medium-v2).
 #
 #   bash bench/sweeps/antmaze_cpu.sh                              # antmaze-medium, seeds 0-2
 #   SUITE=antmaze-large SEEDS="0" WORKERS=2 THREADS=1 bash bench/sweeps/antmaze_cpu.sh

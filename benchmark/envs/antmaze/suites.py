@@ -4,6 +4,9 @@ Kept apart from the domain's code: `benchmark.provenance.generator_version` hash
 module of this folder, not this one, so choosing a profile's numbers does not change the bytes
 its datasets regenerate to.
 
+Data: ``antmaze/<maze>-v2`` (episodes truncated where the ant lands on its back; v1's rows were
+41% a fallen ant, docs/diagnostics/antmaze.md).
+
 Protocol numbers of the suites (`benchmark.protocol` has the rules every suite shares):
     ``paper``: data-sharing paper, Table 1 caption: 6 seeds, mean +- 95% CI. Its training
         length, checkpointing and episode count are not in the paper text, so we DECIDE 500k
@@ -31,7 +34,7 @@ def suite(maze: Maze) -> Suite:
     """The suite ``antmaze-<maze>`` of one maze."""
     name = f"antmaze-{maze.name}"
     return Suite(
-        name=name, domain=name, multitask=True, dataset_id=f"antmaze/{maze.name}-v1",
+        name=name, domain=name, multitask=True, dataset_id=f"antmaze/{maze.name}-v2",
         success_examples_id=None,
         profiles={
             "paper": Settings(
