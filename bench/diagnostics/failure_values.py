@@ -4,13 +4,14 @@
         --state docs/diagnostics/data/curve-antmaze-medium-cpu-no-sharing-seed0.pt
 
 Issue 14: on antmaze/medium-v2 the CQL critic diverged after the behaviour-cloning warm-up. The
-data's episodes mostly end where the ant lands on its back (`benchmark.envs.Domain.failure`),
-a state no row starts from, so nothing trains the critic there and the last transition of each
-such episode bootstraps from an extrapolated value. This prints, for the rows whose next state
-is a failure and for 3,000 others (or all, when fewer): how far the standardised next state lies from the data
-(max |z| over dims), min_e Q(s', pi(s')), min_e Q(s, a) at the data's action, and how far a
-uniform random action's value lies above the data action's (percentiles 5/50/95). A curve state (`bench/diagnostics/curve.py`'s ``.pt``) or ``-`` (a fresh agent);
-``--set`` as curve.py's, for a state trained with another config.
+data's episodes mostly end where the ant lands on its back (`benchmark.envs.Domain.failure`), a
+state no row starts from, so nothing trains the critic there and the last transition of each such
+episode bootstraps from an extrapolated value. This prints, for the rows whose next state is a
+failure and for 3,000 others (or all, when fewer): how far the standardised next state lies from
+the data (max |z| over dims), min_e Q(s', pi(s')), min_e Q(s, a) at the data's action, and how far
+a uniform random action's value lies above the data action's (percentiles 5/50/95). A curve state
+(`bench/diagnostics/curve.py`'s ``.pt``) or ``-`` (a fresh agent); ``--set`` as curve.py's, for a
+state trained with another config.
 """
 
 from __future__ import annotations
