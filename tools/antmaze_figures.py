@@ -49,7 +49,7 @@ def reward_counts(data) -> list[str]:
 
 def fallen(data) -> str:
     """A line: rows with the ant upside down, and episodes that have any, of the whole data."""
-    down = np.array([upside_down(o) for o in data.observations], bool)
+    down = upside_down(data.observations)
     episodes = np.unique(data.episode_ids)
     with_fall = np.unique(data.episode_ids[down])
     return (f"upside down: {int(down.sum())} of {len(down)} rows ({100 * down.mean():.1f}%), in "

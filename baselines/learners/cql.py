@@ -597,7 +597,12 @@ class CQL(ActorCritic):
         Args:
             batch: ``observations`` (B, ...), ``actions`` (B, da), ``rewards`` (B,),
                 ``next_observations`` (B, ...), ``terminated`` (B,) float, optional ``weights``
-                (B,); observations (states, or ``{image, state}`` dicts of tensors) go through
+                (B,) and ``absorbing`` (B,) float: 1 where s' is a failure state
+                (`benchmark.envs.Domain.failure`), an absorbing state of reward 0 (Kostrikov et
+                al. 2019, "Discriminator-Actor-Critic", absorbing states): the row's target is
+                r + gamma V_0 with V_0 = (0 - reward_shift) reward_scale / (1 - gamma), the value
+                of reward 0 forever, instead of a bootstrap from a state the data never leaves
+                from. Observations (states, or ``{image, state}`` dicts of tensors) go through
                 the encoder, augmented (an image encoder's random shift; s and s' each their
                 own, as DrQ).
             weights: per-sample weights in [0, 1] (or pass them as ``batch["weights"]``).
@@ -618,11 +623,17 @@ class CQL(ActorCritic):
         with torch.no_grad():  # s' feeds only targets and sampled actions: no encoder gradient
             next_obs = self.encode(batch["next_observations"], augment=True)
         rewards = batch["rewards"].reshape(b).to(dev, obs.dtype, non_blocking=True)
-        if self.config.reward_shift != 0.0 or self.config.reward_scale != 1.0:
-            rewards = (rewards - self.config.reward_shift) * self.config.reward_scale
+        c = self.config
+        if c.reward_shift != 0.0 or c.reward_scale != 1.0:
+            rewards = (rewards - c.reward_shift) * c.reward_scale
+        terminated = batch["terminated"].reshape(b).to(dev, obs.dtype, non_blocking=True)
+        if "absorbing" in batch:  # r + gamma V_0 as a terminal reward (a terminated row stays so)
+            absorbing = batch["absorbing"].reshape(b).to(dev, obs.dtype) * (1.0 - terminated)
+            stay = (0.0 - c.reward_shift) * c.reward_scale / (1.0 - c.discount)
+            rewards = rewards + absorbing * (c.discount * stay)
+            terminated = terminated + absorbing
         return self.step(obs, batch["actions"].to(dev, non_blocking=True), rewards, next_obs,
-                         batch["terminated"].reshape(b).to(dev, obs.dtype, non_blocking=True),
-                         weights, noise, bc)
+                         terminated, weights, noise, bc)
 
     # -------------------------------------------------------------------------------- state
 

@@ -47,6 +47,7 @@ from baselines.components.rewards import ClassifierConfig, Relabel, RewardSource
 from baselines.components.sharing import SharingRule
 from baselines.learners.cql import CQL
 from baselines.learners.cql import Config as CQLConfig
+from benchmark import envs
 from benchmark.agent import AgentSpec, Observations, gather_transitions, success_observations
 from benchmark.tasks import (
     condition_on_task,
@@ -252,6 +253,8 @@ class MultiTaskCQL:
                                            images=spec.images)
         reward_source.setup(data, self.relabel, spec.seed)
         self.success_terminates = success_terminates(data)
+        domain = envs.get(domain_of(spec.suite))
+        self.failed = domain.failed if domain.failure is not None else None
 
     def sample(self, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """A task-balanced, relabeled batch with ``rewards`` from the reward source.
@@ -260,6 +263,11 @@ class MultiTaskCQL:
         reward of 1"), a shared row whose reward for its target task is 1 ends that task's
         episode too: it is terminated (the oracle rewards of Sharing All and CDS); a shared row
         relabeled 0 (UDS) or with a classifier's reward below 1 bootstraps.
+
+        Where the domain has failure states (`benchmark.envs.Domain.failure`: AntMaze's ant on
+        its back), ``absorbing`` is 1 on the rows whose next state is one (for every task: no
+        task can be completed from there); the learner values them as entering an absorbing
+        state of reward 0 (`baselines.learners.cql.CQL.update`).
         """
         batch = self.sampler.sample(rng)
         batch["actions"] = self.actions.to_unit(batch["actions"])
@@ -267,6 +275,8 @@ class MultiTaskCQL:
         if self.success_terminates:
             batch["terminated"] = np.where(batch["own"], batch["terminated"],
                                            batch["rewards"] >= 1.0).astype(np.float32)
+        if self.failed is not None:
+            batch["absorbing"] = self.failed(batch["next_observations"]).astype(np.float32)
         return batch
 
     def update(self, batch: dict[str, np.ndarray]) -> dict[str, float]:
@@ -284,7 +294,8 @@ class MultiTaskCQL:
         """
         dev = self.learner.device  # the sharing weights are computed where the critics are
         t = {k: as_tensors(batch[k], device=dev) for k in
-             ("observations", "actions", "rewards", "next_observations", "terminated")}
+             ("observations", "actions", "rewards", "next_observations", "terminated",
+              "absorbing") if k in batch}
         own = torch.from_numpy(batch["own"]).to(dev)
         computed: list[torch.Tensor] = []
 

@@ -29,7 +29,9 @@ are RCE's. Its config nests CQL's (``cql``: networks, optimizer, discount, tau, 
 term) and adds RCE's own ``n_step`` and ``entropy_coef``.
 
 Deviations from the reference: no termination handling (door/drawer never terminates; a
-terminated row would still bootstrap); the success-example half and the replay half are weighted
+terminated row would still bootstrap, and a row into a failure state, `benchmark.envs.Domain`
+``failure``, is not made absorbing as the CQL learner's are: the classifier's targets are
+bounded in [0, 1]); the success-example half and the replay half are weighted
 as in rce_agent.py but averaged over both halves together; the networks are the CQL learner's
 (batched critic ensemble, tanh-Gaussian actor, nn.Linear-default init); one Adam, fused where
 torch has it (the reference: separate Adams, which update the same way per element).

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
+import numpy as np
 
 if TYPE_CHECKING:
     from benchmark.protocol import Suite
@@ -59,6 +60,10 @@ class Domain:
             ``rollout(task, behaviour, seed) -> Episode`` (docs/ARCHITECTURE.md, "Roller").
         images: Whether the env can render image observations.
         suites: The evaluation suites over this domain (`benchmark.protocol.Suite`).
+        failure: ``"module:function"`` of the domain's failure test, or None (no such states):
+            ``function(observations (n, d)) -> (n,) bool``, the states from which no task can be
+            completed any more (AntMaze: the ant on its back). Learners value a transition into
+            one as entering an absorbing state of reward 0 (`Domain.failed`).
     """
 
     name: str
@@ -70,6 +75,7 @@ class Domain:
     roller: str
     images: bool
     suites: tuple[Suite, ...] = ()
+    failure: str | None = None
 
     def __post_init__(self) -> None:
         if len(set(self.tasks)) != len(self.tasks) or not self.tasks:
@@ -82,6 +88,17 @@ class Domain:
             if suite.domain != self.name:
                 raise ValueError(f"suite {suite.name!r} names domain {suite.domain!r}, "
                                  f"listed under {self.name!r}")
+
+    def failed(self, observations: Any) -> np.ndarray:
+        """Which of `observations` (n, d) are failure states (``failure``), a (n,) bool array.
+
+        A domain without a failure test has none: all False. Observations as the data and the
+        env give them (a state vector, the task indicator after it).
+        """
+        obs = np.asarray(observations)
+        if self.failure is None:
+            return np.zeros(obs.shape[:-1], bool)
+        return np.asarray(_load(self.failure)(obs), bool)
 
     def make_roller(self, images: bool = False) -> Any:
         """The domain's `Roller` (imports the simulator), holding one env for many episodes."""

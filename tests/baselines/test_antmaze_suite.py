@@ -52,6 +52,9 @@ def test_the_suites_cql_settings_are_cqls_antmaze_settings(suite, profile):
         5.0, True, 5.0)
     assert (config.cql.reward_shift, config.cql.reward_scale, config.cql.bc_steps) == (
         0.5, 4.0, 40_000)
+    assert (config.cql.actor_lr, config.cql.auto_entropy) == (1e-4, True)  # --policy_lr=1e-4
+    if profile == "paper":
+        assert (config.cql.num_samples, config.cql.hidden_dims) == (10, (256, 256, 256))
     assert protocol.get(suite, profile).train_steps > config.cql.bc_steps
 
 
@@ -109,3 +112,19 @@ def test_a_shared_row_that_reaches_the_target_goal_ends_its_episode(name, shared
     ended, rewarded = np.concatenate(ended), np.concatenate(rewarded)
     np.testing.assert_array_equal(ended, rewarded.astype(np.float32))
     assert rewarded.any() == shared_end  # the tiny data put other tasks' goals in shared rows
+
+
+def test_a_row_into_a_fallen_ant_is_absorbing_for_the_learner():
+    """AntMaze's failure state (the ant on its back) marks a row ``absorbing``; no other does."""
+    method = load_method("no-sharing")
+    data, (obs_space, act_space) = _medium(method.data.view)
+    p = protocol.get("antmaze-medium", "smoke")
+    agent = method(run_config(method, p.suite, p.profile),
+                   AgentSpec(p.suite, p.tasks, None, obs_space, act_space, data, None, 0))
+    batch = agent.sample(np.random.default_rng(0))
+    flipped = batch["next_observations"].copy()
+    flipped[::2, 3:7] = [0.0, 1.0, 0.0, 0.0]  # torso quaternion: 180 degrees about x
+    np.testing.assert_array_equal(agent.failed(flipped)[::2], True)
+    np.testing.assert_array_equal(batch["absorbing"], agent.failed(batch["next_observations"]))
+    assert agent.update({**batch, "next_observations": flipped,
+                         "absorbing": agent.failed(flipped).astype(np.float32)})

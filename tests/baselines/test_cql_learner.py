@@ -248,3 +248,18 @@ def test_the_reward_transform_keeps_earlier_config_hashes():
 
     assert config_hash(SMALL) == config_hash(replace(SMALL, reward_shift=0.0, reward_scale=1.0))
     assert config_hash(SMALL) != config_hash(replace(SMALL, reward_scale=4.0))
+
+
+def test_an_absorbing_row_is_valued_as_reward_zero_forever():
+    """A row into a failure state: r + gamma (0 - shift) scale / (1 - gamma), no bootstrap; a
+    terminated row stays terminated; no flags trains as without the key."""
+    config = replace(SMALL, reward_shift=0.5, reward_scale=4.0)
+    base = {**_batch(0), "rewards": torch.zeros(B), "terminated": torch.zeros(B)}
+    info = CQL(OBS, ACT, config, seed=4).update({**base, "absorbing": torch.ones(B)})
+    assert info["critic/target_mean"] == pytest.approx(-2.0 + 0.99 * (-2.0 / 0.01), rel=1e-6)
+    ended = {**base, "rewards": torch.ones(B), "terminated": torch.ones(B)}
+    info = CQL(OBS, ACT, config, seed=4).update({**ended, "absorbing": torch.ones(B)})
+    assert info["critic/target_mean"] == pytest.approx(2.0)
+    none = CQL(OBS, ACT, config, seed=4).update({**base, "absorbing": torch.zeros(B)})
+    assert none == CQL(OBS, ACT, config, seed=4).update(base)
+    assert none["critic/target_mean"] != pytest.approx(-200.0, abs=1.0)

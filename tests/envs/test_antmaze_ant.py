@@ -89,6 +89,10 @@ def test_episodes_end_by_truncation_or_a_fall():
     assert ends == [(False, False)] * 4 + [(False, True)]
     assert not upside_down(np.r_[0, 0, 0.55, 1, 0, 0, 0, np.zeros(22)])
     assert upside_down(np.r_[0, 0, 0.3, 0, 1, 0, 0, np.zeros(22)])  # 180 degrees about x
+    tilted = np.r_[0, 0, 0.4, np.cos(0.4 * np.pi), np.sin(0.4 * np.pi), 0, 0, np.zeros(22)]
+    rows = np.stack([np.r_[0, 0, 0.55, 1, 0, 0, 0, np.zeros(22)], tilted,  # 144 degrees: down
+                     np.r_[0, 0, 0.3, 0, 1, 0, 0, np.zeros(22)]])
+    np.testing.assert_array_equal(upside_down(rows), [False, True, True])  # one flag per row
 
 
 def test_invalid_goal_tasks_are_refused():

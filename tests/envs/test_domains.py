@@ -59,6 +59,15 @@ def test_task_indicator_matches_the_env(domain, env):
         np.testing.assert_array_equal(condition_on_task(domain.name, obs, i), obs)
 
 
+def test_a_reset_state_is_not_a_failure_state(domain, env):
+    """`Domain.failed`: one flag per observation; the start of an episode never failed."""
+    obs = np.stack([env.reset(seed=s)[0] for s in range(3)])
+    np.testing.assert_array_equal(domain.failed(obs), np.zeros(3, bool))
+    if domain.failure is None:
+        return
+    assert domain.failed(obs[:1])[0] is np.False_
+
+
 def test_same_seed_same_rollout_through_the_roller(domain):
     roller = domain.make_roller(images=False)
     expert = Behaviour("expert", noise=0.3)

@@ -17,9 +17,16 @@ start cell. The pieces:
 
 The suites and their protocol numbers are in ``suites.py``.
 
-Datasets: ``antmaze/medium-v1`` and ``antmaze/large-v1`` (the D4RL-style data; generating them
-needs the trained reacher) and the tiny ``antmaze/medium-tiny-v1`` / ``antmaze/large-tiny-v1``
-(uniform random actions: plumbing fixtures, see their cards).
+Datasets: ``antmaze/medium-v2`` and ``antmaze/large-v2`` (the D4RL-style data the suites read;
+generating them needs the trained reacher; each episode truncated where the ant lands on its
+back), ``antmaze/medium-v1`` and ``antmaze/large-v1`` (the same without that truncation: 41% and
+40% of their rows are a fallen ant; docs/diagnostics/antmaze.md) and the tiny
+``antmaze/medium-tiny-v1`` / ``antmaze/large-tiny-v1`` (uniform random actions: plumbing
+fixtures, see their cards).
+
+An ant on its back is the domains' failure state (``Domain.failure``: `ant.upside_down`): the v2
+episodes end in one, and learners value that last transition as entering an absorbing state of
+reward 0 rather than bootstrapping from a state no row of the data starts from.
 
 Importing this package is cheap (domain discovery imports every subpackage): the simulator is
 imported only when an env is made.
@@ -49,6 +56,7 @@ def _domain(maze: Maze, env_class: str, roller: str) -> Domain:
         roller=f"benchmark.envs.antmaze.policies:{roller}",
         images=False,
         suites=(suite(maze),),
+        failure="benchmark.envs.antmaze.ant:upside_down",
     ))
 
 

@@ -72,14 +72,20 @@ def direction(vector: np.ndarray) -> np.ndarray:
     return np.divide(v, norm, out=np.zeros_like(v), where=norm > 1e-8)
 
 
-def upside_down(state: np.ndarray) -> bool:
-    """Whether the torso's z axis points below the horizon (state: qpos then qvel).
+def upside_down(state: np.ndarray) -> bool | np.ndarray:
+    """Whether the torso's z axis points below the horizon: one state (bool) or each of (n, d).
 
-    The world z component of the body z axis of the torso quaternion (w, x, y, z) = qpos[3:7] is
-    1 - 2 (x^2 + y^2).
+    A state is qpos then qvel (a maze observation starts with one). The world z component of the
+    body z axis of the torso quaternion (w, x, y, z) = qpos[3:7] is 1 - 2 (x^2 + y^2). It is the
+    AntMaze domains' failure test (`benchmark.envs.Domain.failure`): an ant on its back all but
+    never gets up again (antmaze/medium-v1, whose episodes went on after a fall: 3 of its 637
+    episodes with a fall ended right side up, 99.4% of the rows after a first fall are upside
+    down), and the reacher's training env ends there.
     """
-    x, y = float(state[4]), float(state[5])
-    return 1.0 - 2.0 * (x * x + y * y) < 0.0
+    s = np.asarray(state, dtype=np.float64)
+    x, y = s[..., 4], s[..., 5]
+    down = 1.0 - 2.0 * (x * x + y * y) < 0.0
+    return bool(down) if down.ndim == 0 else down
 
 
 def policy_observation(state: np.ndarray, target_xy: np.ndarray) -> np.ndarray:

@@ -138,6 +138,9 @@ class Roller:
             MissingReacherError: The behaviour needs the trained reacher and it does not exist.
         """
         behaviour.check(f"antmaze-{self.maze.name}", task, self.maze.tasks, _PARAMS)
+        end_on_fall = behaviour.param("end_on_fall", 0)
+        if end_on_fall not in (0, 1):
+            raise ValueError(f"{behaviour.policy}: end_on_fall must be 0 or 1, not {end_on_fall:g}")
         reacher = (self.reacher(_version(behaviour)) if behaviour.policy in _NEEDS_REACHER
                    else None)
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
@@ -165,9 +168,6 @@ class Roller:
                     a = a + rng.normal(0.0, noise, size=a.shape)
                 return np.clip(a, -1.0, 1.0).astype(np.float32)
 
-        end_on_fall = behaviour.param("end_on_fall", 0)
-        if end_on_fall not in (0, 1):
-            raise ValueError(f"{behaviour.policy}: end_on_fall must be 0 or 1, not {end_on_fall:g}")
         episode = record_episode(_EndOnFall(env) if end_on_fall else env, act, obs, EPISODE_STEPS,
                                  task_id=self.maze.tasks.index(task), reset_seed=seed,
                                  policy=behaviour.name)
