@@ -15,7 +15,9 @@ rewards Sec. 4.2: "applied to both critic and actor training"); without them w =
 are averaged over the batch (sum w l / N), so a weight of 0 removes a sample and weights of 1 are
 plain CQL. Tasks are told apart by the observation (one-hot in obs): only obs/act dims matter here.
 The reward r of TD_e is the batch's reward after ``(r - reward_shift) * reward_scale`` (identity by
-default; the CQL repo's AntMaze runs use (r - 0.5) * 4, baselines/configs/antmaze-*.toml).
+default; the CQL repo's AntMaze runs use (r - 0.5) * 4, baselines/configs/antmaze-*.toml). A row
+into a failure state (``absorbing``: AntMaze's fallen ant) is terminal with reward r + gamma V_0,
+V_0 the value of reward 0 forever (`CQL.update`).
 
 The construction CQL shares with RCE (`baselines.learners.rce`) is `ActorCritic`: the encoder slot
 (``encoder``, `baselines.components.encoders`; ``identity`` for state, ``conv`` for images, trained
