@@ -19,16 +19,13 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import torch
-from curve import parse_overrides  # this folder is on sys.path when a script here runs
+from curve import saved_agent  # this folder is on sys.path when a script here runs
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from benchmark import envs  # noqa: E402
 from benchmark.evaluate import evaluate  # noqa: E402
-from benchmark.runner.loop import setup  # noqa: E402
-from benchmark.runner.plan import plan, share_training  # noqa: E402
 
 
 def main() -> None:
@@ -41,12 +38,8 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=2, help="reset seeds per task")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
     args = ap.parse_args()
-    (spec,) = share_training(plan(args.profile, [args.suite], [args.method], seeds=[args.seed],
-                                  tasks=None))
-    s = setup(spec, overrides=parse_overrides(args.set)[0])
-    _, agent = s.fresh()
-    if args.state != "-":
-        agent.load_state_dict(torch.load(args.state, weights_only=False)["agent"])
+    s, _, agent = saved_agent(args.suite, args.profile, args.method, args.seed, args.state,
+                              args.set)
     domain = envs.get(s.protocol.domain)
     env = s.env.unwrapped
     print(f"{args.suite} {args.method} {args.state}: success, path m, goal distance start -> "

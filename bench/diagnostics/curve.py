@@ -125,6 +125,22 @@ def main() -> None:
     s.env.close()
 
 
+def saved_agent(suite: str, profile: str, method: str, seed: int, state: str,
+                sets: list[str]):
+    """A multi-task run's setup, its RNG and its agent, from a curve's saved state.
+
+    `state`: a curve's ``.pt`` (the agent trained to its last evaluation) or ``-`` (a fresh
+    agent); `sets`: ``FIELD=VALUE`` items as ``--set``'s (a state trained with another config).
+    For diagnostics that read a curve's agent (failure_values.py, antmaze_rollouts.py).
+    """
+    (spec,) = share_training(plan(profile, [suite], [method], seeds=[seed], tasks=None))
+    s = setup(spec, overrides=parse_overrides(sets)[0])
+    rng, agent = s.fresh()
+    if state != "-":
+        agent.load_state_dict(torch.load(state, weights_only=False)["agent"])
+    return s, rng, agent
+
+
 def parse_overrides(items: list[str]) -> tuple[dict, str]:
     """``FIELD=VALUE`` items as a nested override table, and the file-name tag they give."""
     table: dict = {}

@@ -22,14 +22,12 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from curve import parse_overrides  # this folder is on sys.path when a script here runs
+from curve import saved_agent  # this folder is on sys.path when a script here runs
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from benchmark import envs  # noqa: E402
-from benchmark.runner.loop import setup  # noqa: E402
-from benchmark.runner.plan import plan, share_training  # noqa: E402
 from benchmark.tasks import domain_of  # noqa: E402
 
 
@@ -43,12 +41,8 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                     help="config override as curve.py's (a state trained with another config)")
     args = ap.parse_args()
-    (spec,) = share_training(plan(args.profile, [args.suite], [args.method], seeds=[args.seed],
-                                  tasks=None))
-    s = setup(spec, overrides=parse_overrides(args.set)[0])
-    rng, agent = s.fresh()
-    if args.state != "-":
-        agent.load_state_dict(torch.load(args.state, weights_only=False)["agent"])
+    s, rng, agent = saved_agent(args.suite, args.profile, args.method, args.seed, args.state,
+                              args.set)
     learner, data = agent.learner, agent.sampler.data
     failed = envs.get(domain_of(args.suite)).failed(data.next_observations)
     print(f"{args.suite} {args.method} {args.state}: {int(failed.sum())} of {len(failed)} rows "
