@@ -28,7 +28,6 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from benchmark import envs  # noqa: E402
-from benchmark.tasks import domain_of  # noqa: E402
 
 
 def main() -> None:
@@ -44,7 +43,7 @@ def main() -> None:
     s, rng, agent = saved_agent(args.suite, args.profile, args.method, args.seed, args.state,
                               args.set)
     learner, data = agent.learner, agent.sampler.data
-    failed = envs.get(domain_of(args.suite)).failed(data.next_observations)
+    failed = envs.get(s.protocol.domain).failed(data.next_observations)
     print(f"{args.suite} {args.method} {args.state}: {int(failed.sum())} of {len(failed)} rows "
           "end in a failure state")
     if not failed.any():
