@@ -5,8 +5,8 @@
 # seed k starts seed k+1), so a sweep cut short still gives whole seeds.
 # Resumable: finished runs are skipped, an interrupted one resumes from its last checkpoint
 # (runs/checkpoints/, committed with -f at the end of a session so the next one continues it).
-# The protocol's length is provisional until the curves of docs/diagnostics/antmaze.md choose
-# it: results of another length are stale, and --force (kept under history/) replaces them.
+# The protocol's length (70k) was chosen by the curves of docs/diagnostics/antmaze.md: results
+# of another length are stale, and --force (kept under history/) replaces them.
 # Needs the suite's data in the cache (rewardless datasets get antmaze/medium-v2).
 #
 #   bash bench/sweeps/antmaze_cpu.sh                              # antmaze-medium, seeds 0-2

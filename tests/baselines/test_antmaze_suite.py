@@ -1,6 +1,8 @@
 """The data-sharing family runs on the AntMaze suites unchanged: smoke runs through the runner."""
 
 import functools
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +16,8 @@ from benchmark.results import check, load_result
 from benchmark.runner import plan
 from benchmark.runner.loop import load_data, run
 from benchmark.tasks import task_of
+
+DIAGNOSTICS = Path(__file__).resolve().parents[2] / "docs" / "diagnostics" / "data"
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -56,6 +60,17 @@ def test_the_suites_cql_settings_are_cqls_antmaze_settings(suite, profile):
     if profile == "paper":
         assert (config.cql.num_samples, config.cql.hidden_dims) == (10, (256, 256, 256))
     assert protocol.get(suite, profile).train_steps > config.cql.bc_steps
+
+
+@pytest.mark.parametrize("suite", ["antmaze-medium", "antmaze-large"])
+def test_the_cpu_length_is_the_one_the_committed_curves_chose(suite):
+    """The cpu protocol scores what `choose_length.py` chose on medium's curves (large takes it)."""
+    choice = json.loads((DIAGNOSTICS / "length-choice-antmaze-medium.json").read_text())
+    cpu = protocol.get(suite, "cpu")
+    assert cpu.train_steps == choice["chosen"]
+    assert (cpu.checkpoint_every, cpu.scored_checkpoints) == (choice["every"], choice["scored"])
+    first_scored = cpu.train_steps - (cpu.scored_checkpoints - 1) * cpu.checkpoint_every
+    assert first_scored > choice["after"]  # no scored checkpoint is of the warm-up
 
 
 FAMILY = ("no-sharing", "sharing-all", "cds", "uds", "cuds", "reward-predictor", "vice", "rce")
