@@ -86,6 +86,34 @@ _DS3 = "data-sharing paper, Sec. 5, Table 3 (Meta-World)"
 _DS4 = "data-sharing paper, Sec. 5, Table 4 (Meta-World)"
 
 
+def _antmaze(maze: str) -> tuple[Finding, ...]:
+    """Table 1's and Table 3's claims on one AntMaze suite (the averaged row ``antmaze-<maze>``).
+
+    The Table 1 caption ("Both CUDS and UDS outperforms ... No Sharing and reward learning
+    methods") and Sec. 5's Question (2) (CUDS improves upon UDS) cover the AntMaze rows as the
+    Meta-World ones; Table 3 compares both with CDS there too.
+    """
+    suite = f"antmaze-{maze}"
+    t1 = f"data-sharing paper, Sec. 5, Table 1 (AntMaze {maze})"
+    t3 = f"data-sharing paper, Sec. 5, Table 3 (AntMaze {maze})"
+
+    def f(claim: str, source: str, a: str, b: str, relation: str, table: str) -> Finding:
+        return Finding(f"{claim} on AntMaze {maze}", source, suite, a, b, relation, table,
+                       paper_column=suite)
+
+    return (
+        f("UDS outperforms No Sharing", t1, "uds", "no-sharing", "greater", "ds_table1"),
+        f("CUDS outperforms No Sharing", t1, "cuds", "no-sharing", "greater", "ds_table1"),
+        f("CUDS at least matches UDS", t1, "cuds", "uds", "at_least", "ds_table1"),
+        f("CUDS comes close to the CDS oracle (within 10 points)", t3, "cuds", "cds", "close",
+          "ds_table3"),
+        f("Reward Predictor at or below No Sharing", t1, "reward-predictor", "no-sharing",
+          "at_most", "ds_table1"),
+        f("VICE at or below No Sharing", t1, "vice", "no-sharing", "at_most", "ds_table1"),
+        f("RCE at or below No Sharing", t1, "rce", "no-sharing", "at_most", "ds_table1"),
+    )
+
+
 def _eb(claim: str, b: str = "", *, a: str = "ceborl", relation: str = "greater",
         tasks: tuple[str, ...] = (), level: float | None = None) -> Finding:
     """A claim of the example-based paper's Table 1 (published in fractions, "all")."""
@@ -106,7 +134,7 @@ NEAR_ZERO, STRONG = 10.0, 50.0
 #: baselines", Sec. 5.1, and its per-task remarks: CEBORL above RCE on every task; ORIL and BC
 #: near zero except ORIL on plate-slide; d-CQL strong on lever-pull and plate-slide only) and the
 #: data-sharing paper's Meta-World ones (the door/drawer issue; Table 4: UDS and CUDS above ACL,
-#: which "cannot solve door-open or door-close", Sec. 5).
+#: which "cannot solve door-open or door-close", Sec. 5), and its AntMaze ones (`_antmaze`).
 FINDINGS: tuple[Finding, ...] = (
     _eb("CEBORL outperforms RCE (no conservative term)", "rce-examples"),
     _eb("CEBORL outperforms ORIL (learned reward + CQL)", "oril"),
@@ -143,6 +171,8 @@ FINDINGS: tuple[Finding, ...] = (
     Finding("CUDS outperforms ACL", _DS4, "doordrawer", "cuds", "acl", "greater", "ds_table4"),
     Finding("ACL near zero on door-open and door-close", _DS4, "doordrawer", "acl", "",
             "at_most", "ds_table4", tasks=("door-open", "door-close"), level=NEAR_ZERO),
+    *_antmaze("medium"),
+    *_antmaze("large"),
 )
 
 

@@ -50,6 +50,17 @@ def test_every_finding_names_registered_methods_tasks_and_published_values():
         assert _published(f, paper) != "-", f.claim
 
 
+def test_the_antmaze_findings_read_their_mazes_published_row():
+    """Each maze's claims compare the published AntMaze averages, not Meta-World's."""
+    paper = paper_values()
+    by_claim = {f.claim: f for f in FINDINGS}
+    medium = by_claim["UDS outperforms No Sharing on AntMaze medium"]
+    assert medium.suite == "antmaze-medium"
+    assert _published(medium, paper) == "26.5 vs 21.6 (+4.9)"  # Table 1; Meta-World's: 56.4 vs 33.4
+    large = by_claim["CUDS comes close to the CDS oracle (within 10 points) on AntMaze large"]
+    assert _published(large, paper) == "18.4 vs 22.8 (-4.4)"  # Table 3
+
+
 def test_published_values_average_the_findings_tasks():
     paper = {"t": {"x": {"u": 0.2, "v": 0.6, "all": 0.1}, "y": {"u": [10.0, 1.0], "v": 30.0}}}
     f = Finding("x", "s", "multimodal", "x", "", "at_most", "t", paper_percent=100.0,
