@@ -69,6 +69,7 @@ def test_the_cpu_length_is_the_one_the_committed_curves_chose(suite):
     cpu = protocol.get(suite, "cpu")
     assert cpu.train_steps == choice["chosen"]
     assert (cpu.checkpoint_every, cpu.scored_checkpoints) == (choice["every"], choice["scored"])
+    assert cpu.seeds == protocol.get("doordrawer", "cpu").seeds == (0, 1, 2)
     first_scored = cpu.train_steps - (cpu.scored_checkpoints - 1) * cpu.checkpoint_every
     assert first_scored > choice["after"]  # no scored checkpoint is of the warm-up
 

@@ -14,11 +14,12 @@ Protocol numbers of the suites (`benchmark.protocol` has the rules every suite s
         steps per episode, 5x door/drawer's), the final checkpoint scored, 10 episodes per task.
         With the CQL AntMaze settings of baselines/configs/antmaze-*-paper.toml.
     ``cpu``: 70k steps, a checkpoint every 10k, the final 3 (50k-70k) scored, 10 episodes per
-        task, with baselines/configs/antmaze-*-cpu.toml: the length chosen by the pre-declared
-        rule of docs/diagnostics/antmaze.md on four seed-0 curves to 150k on medium-v2 (No
-        Sharing, CUDS, UDS, CDS; only checkpoints after the CQL settings' 40k of behaviour
-        cloning are candidates). The curves were flat near 0 successes, so the rule found 70k
-        stable; antmaze-large takes medium's length (its own curves not run).
+        task, 3 seeds (as door/drawer's cpu protocol), with baselines/configs/antmaze-*-cpu.toml:
+        the length chosen by the pre-declared rule of docs/diagnostics/antmaze.md on four seed-0
+        curves to 150k on medium-v2 (No Sharing, CUDS, UDS, CDS; only checkpoints after the CQL
+        settings' 40k of behaviour cloning are candidates). The curves were flat near 0
+        successes, so the rule found 70k stable; antmaze-large takes medium's length (its own
+        curves not run).
     ``smoke``: 200 steps on the tiny datasets, one checkpoint, one episode per task, one seed:
         plumbing only, and cheap (an episode may last 1000 steps: the large maze's 7 tasks cost
         7,000 simulator steps per evaluation), since `make reproduce-tables` retrains it.
@@ -44,7 +45,7 @@ def suite(maze: Maze) -> Suite:
                 eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5), source=_DATA_SHARING),
             "cpu": Settings(
                 images=False, train_steps=70_000, checkpoint_every=10_000, scored_checkpoints=3,
-                eval_episodes=10, seeds=(0, 1, 2, 3, 4, 5),
+                eval_episodes=10, seeds=(0, 1, 2),
                 source=_DATA_SHARING + "; steps reduced (cpu), length from curves (module)"),
             "smoke": Settings(
                 images=False, train_steps=200, checkpoint_every=200, scored_checkpoints=1,
