@@ -8,7 +8,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=runs/checkpoints
-mapfile -t live < <(find "$root" -path "$root/final" -prune -o -name '*.pt' -print | sort)
+# The runner's checkpoints lie under one folder per profile (benchmark.protocol.PROFILES); other
+# folders there are not runs (e.g. a goal reacher's training, tools/train_ant_reacher.py).
+profiles=(smoke cpu paper ci)
+mapfile -t live < <(for p in "${profiles[@]}"; do
+  if [ -d "$root/$p" ]; then find "$root/$p" -name '*.pt'; fi
+done | sort)
 ((${#live[@]})) && git add -f -- "${live[@]}"
 git ls-files -- "$root" | while read -r f; do
   [ -e "$f" ] || git rm -q --cached -- "$f"
