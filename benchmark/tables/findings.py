@@ -16,6 +16,12 @@ estimate alone:
     close     (a ~ b):   holds if [low, high] lies in [-margin, margin]; contradicted if it lies
                          wholly outside; else inconclusive
 
+A comparison of two methods that both scored 0% (or both 100%) on every seed and task says
+nothing about either: "CUDS comes close to CDS" would hold, "UDS outperforms No Sharing" would
+merely be inconclusive, when neither method ever succeeds. `compare` reads such a pair as
+"untestable" (floor or ceiling), whatever the relation, once each has the two seeds an interval
+needs.
+
 The paper's own averages are shown beside ours (difference of the published means), so a claim
 the published numbers themselves do not bear out is visible too.
 """
@@ -244,8 +250,12 @@ def compare(a: np.ndarray, b: np.ndarray, relation: str, margin: float = 10.0) -
     else:
         low = high = float("nan")
     poi = stats.probability_of_improvement(a, b, reps=1000)
+    said = verdict(relation, low, high, margin)
+    for level, name in ((0.0, "floor"), (1.0, "ceiling")):
+        if np.isfinite(low) and np.all(a == level) and np.all(b == level):
+            said = f"untestable (both at {100 * level:.0f}% on every seed and task: {name})"
     return Comparison(float(ma.mean()), float(mb.mean()), diff, low, high, poi, (len(a), len(b)),
-                      verdict(relation, low, high, margin))
+                      said)
 
 
 def compare_level(a: np.ndarray, level: float, relation: str, margin: float = 10.0) -> Comparison:

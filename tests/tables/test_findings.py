@@ -5,7 +5,14 @@ import pytest
 
 from benchmark import protocol
 from benchmark.agent import methods
-from benchmark.tables.findings import FINDINGS, Finding, compare, compare_level, verdict
+from benchmark.tables.findings import (
+    FINDINGS,
+    RELATIONS,
+    Finding,
+    compare,
+    compare_level,
+    verdict,
+)
 from benchmark.tables.render import _published, paper_values
 
 
@@ -32,6 +39,18 @@ def test_compare_on_clear_and_reversed_differences():
     assert compare(bad, good, "greater").verdict == "reversed"
     assert compare(bad, good, "at_most").verdict == "holds"
     assert compare(good, good + 0.01, "close").verdict == "holds"
+
+
+@pytest.mark.parametrize("relation", list(RELATIONS))
+def test_two_methods_that_never_succeed_make_no_verdict(relation):
+    zero, one = np.zeros((3, 2)), np.ones((3, 2))
+    assert compare(zero, zero, relation).verdict.startswith("untestable") and "floor" in \
+        compare(zero, zero, relation).verdict
+    assert "ceiling" in compare(one, one, relation).verdict
+    assert compare(zero, zero[:1], relation).verdict.startswith("inconclusive (too few seeds")
+    almost = zero.copy()
+    almost[0, 0] = 0.1  # one success anywhere makes it a comparison again
+    assert not compare(almost, zero, relation).verdict.startswith("untestable")
 
 
 def test_one_seed_is_inconclusive_not_a_verdict():
