@@ -147,21 +147,21 @@ def check_device(device: str) -> None:
 
 
 def hardware(device: str = "cpu") -> dict[str, str | int]:
-    """CPU model, core count and platform of this machine (and the GPU a run trained on).
+    """CPU model (name, vendor/family/model, kernel flags), cores and platform (and the GPU).
 
     `device`: a CUDA device adds ``device`` (its name, e.g. ``cuda:0 NVIDIA H100 80GB HBM3``);
     on cpu nothing is added, so CPU results keep the fields they always had.
     """
-    cpu = platform.processor() or "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    from benchmark.numerics import cpu_identity
+
+    ident = cpu_identity()
+    cpu = ident["name"] if ident["name"] != "unknown" else (platform.processor() or "unknown")
     out: dict[str, str | int] = {
         "cpu": cpu,
+        # "AMD EPYC" names a dozen generations: which one, and the flags that pick its kernels
+        "cpu_id": f"{ident['vendor']} family {ident['family']} model {ident['model']} "
+                  f"stepping {ident['stepping']}",
+        "cpu_flags": ident["flags"],
         "cores": os.cpu_count() or 0,
         "platform": platform.platform(),
         "python": platform.python_version(),

@@ -21,7 +21,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 
-from benchmark import envs, paths
+from benchmark import envs, numerics, paths
 from benchmark import protocol as protocol_mod
 from benchmark.configs import to_dict as config_to_dict
 from benchmark.files import write_atomic
@@ -121,6 +121,10 @@ class RunResult(_Strict):
     packages: dict[str, str]
     hardware: dict[str, Any]
     torch_threads: int
+    numerics: dict[str, str] | None = None
+    """What the run's arithmetic was (`benchmark.numerics.of_run`: matmul dtype, float32 matmul
+    precision, torch, CPU kernel flags); None in results made before 2026-12-25, whose dtype
+    `benchmark.numerics.effective_config` reads from their config and training scalars."""
     wall_time_s: float
     started_at: str
     finished_at: str
@@ -337,6 +341,12 @@ def check(result: RunResult, path: Path | None = None) -> list[Problem]:
         if not _SHA256.match(d.sha256):
             problems.append(Problem("dataset", f"dataset {d.id!r}: content id {d.sha256!r} is "
                                                "not a sha256"))
+    if r.numerics is not None:
+        dtype = "+".join(numerics.matmul_dtypes(r.config)) or "float32"
+        if r.numerics.get("matmul_dtype") != dtype:
+            problems.append(Problem("numerics", f"records matmul dtype "
+                                                f"{r.numerics.get('matmul_dtype')!r}, its config "
+                                                f"says {dtype!r}"))
     if problems:
         return problems
     if r.protocol_hash != current.hash:
@@ -348,9 +358,15 @@ def check(result: RunResult, path: Path | None = None) -> list[Problem]:
         method = None  # an outside method not importable here: its recorded config stands
     if method is not None:
         now = hash_config_dict(config_to_dict(run_config(method, r.suite, r.profile)))
-        if now != r.config_hash:
-            problems.append(Problem("stale", f"made with config {r.config_hash}, the method's "
-                                             f"current config is {now}"))
+        try:  # a retired "auto" dtype counts as what the run's records show it ran
+            made = hash_config_dict(numerics.effective_config(
+                r.config, [c.model_dump() for c in r.checkpoints]))
+        except numerics.NumericsError as err:
+            problems.append(Problem("stale", str(err)))
+        else:
+            if now != made:
+                problems.append(Problem("stale", f"made with config {r.config_hash}, the "
+                                                 f"method's current config is {now}"))
         source = method.source_hash
         if r.method_source is not None and source != r.method_source:
             problems.append(Problem("stale", f"made by method source {r.method_source[:12]}, "

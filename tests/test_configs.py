@@ -43,7 +43,7 @@ def test_cpu_doordrawer_shrinks_every_cql_method_alike():
         cfg = resolve(load_method(name), "doordrawer", "cpu")
         assert cfg.cql.num_samples == 4
         assert cfg.cql.hidden_dims == (256, 256)  # a tuple, as the default
-        assert cfg.cql.critic_matmul_dtype == "auto"
+        assert cfg.cql.critic_matmul_dtype == "float32"  # fixed numerics (issue 44)
         assert cfg.cql.discount == 0.99  # untouched fields keep the paper's value
     rce = resolve(load_method("rce"), "doordrawer", "cpu").rce.cql
     assert (rce.num_samples, rce.hidden_dims) == (4, (256, 256))

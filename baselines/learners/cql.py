@@ -122,12 +122,12 @@ class Config:
     """Upper clamp of the actor's log std (rlkit TanhGaussianPolicy LOG_SIG_MAX)."""
     critic_matmul_dtype: str = "float32"
     """Implementation choice, not from a paper: dtype of the critics' hidden x hidden matmuls,
-    "float32" (the papers), "bfloat16" or "auto": the (E, B K, H) activations and the matmuls
-    producing them (W_a a and the hidden layers) run in bfloat16; weights, W_s s, the last layer,
-    Q-values and the optimizer stay float32. ~2x faster on the AVX512-BF16 dev CPU, 2.6x SLOWER on
-    a CPU without bf16 hardware (bench/bench_cql.py). "auto" takes bfloat16 where the hardware has
-    it (`benchmark.provenance.has_fast_bf16`), float32 elsewhere; every update reports the dtype it
-    ran as ``critic/bf16`` (1 or 0), so the result file records it."""
+    "float32" (the papers) or "bfloat16": the (E, B K, H) activations and the matmuls producing
+    them (W_a a and the hidden layers) run in bfloat16; weights, W_s s, the last layer, Q-values
+    and the optimizer stay float32. ~2.5x faster with AVX512-BF16 or AMX, 2.3-2.6x SLOWER on a
+    CPU without them (bench/bench_cql.py). Always explicit: a setting that followed the hardware
+    ("auto", until 2026-12-25) made one table mix numerics (issue 44), so the numerics are part of
+    the config and its hash."""
     compile: bool = False
     """Implementation choice, not from a paper: torch.compile the loss; falls back to eager with a
     warning if compilation fails. On the CPU dev machine it bought 0-5% (1 thread) for 25-50 s of
@@ -233,17 +233,13 @@ def tanh_gaussian_log_prob(mean: Tensor, log_std: Tensor, actions: Tensor) -> Te
 CRITIC_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 
 
-def resolve_matmul_dtype(name: str, device: torch.device | str = "cpu") -> torch.dtype:
-    """The torch dtype of a ``critic_matmul_dtype`` setting on `device` ("auto": measured rule)."""
-    if name == "auto":
-        from benchmark.provenance import has_fast_bf16
-
-        return torch.bfloat16 if has_fast_bf16(str(device)) else torch.float32
+def resolve_matmul_dtype(name: str) -> torch.dtype:
+    """The torch dtype of a ``critic_matmul_dtype`` setting."""
     try:
         return CRITIC_DTYPES[name]
     except KeyError:
         raise ValueError(f"critic_matmul_dtype {name!r}: expected one of "
-                         f"{[*CRITIC_DTYPES, 'auto']}") from None
+                         f"{list(CRITIC_DTYPES)}") from None
 
 
 def state_space(obs_dim: int) -> spaces.Box:
@@ -300,7 +296,7 @@ class ActorCritic(abc.ABC):
             encoder = make_encoder(c.encoder, observation_space, g)
         self.encoder = encoder.to(self.device)
         self.obs_dim = obs_dim = self.encoder.out_dim
-        dtype = resolve_matmul_dtype(c.critic_matmul_dtype, self.device)
+        dtype = resolve_matmul_dtype(c.critic_matmul_dtype)
         self.critic = CriticEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics, g,
                                      dtype).to(self.device)
         self.target_critic = CriticEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics,
@@ -364,10 +360,7 @@ class ActorCritic(abc.ABC):
         self.steps += 1
         # One device->host transfer for all statistics.
         values = torch.stack([v.float() for v in info.values()]).tolist()
-        out = dict(zip(info, values, strict=True))
-        if self.settings.critic_matmul_dtype == "auto":  # what "auto" chose, into the result
-            out["critic/bf16"] = float(self.critic.hidden_dtype == torch.bfloat16)
-        return out
+        return dict(zip(info, values, strict=True))
 
     # -------------------------------------------------------------------------------- inference
 

@@ -66,7 +66,7 @@ class Config:
     """Upper clamp of the actor's log std (rlkit TanhGaussianPolicy LOG_SIG_MAX)."""
     critic_matmul_dtype: str = "float32"
     """Implementation choice, not from the paper: as `baselines.learners.cql.Config`'s field
-    ("float32", "bfloat16" or "auto")."""
+    ("float32" or "bfloat16")."""
 
 
 class SAC(ActorCritic):

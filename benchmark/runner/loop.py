@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from benchmark import configs, paths, provenance
+from benchmark import configs, numerics, paths, provenance
 from benchmark import protocol as protocol_mod
 from benchmark.agent import (
     AgentSpec,
@@ -217,11 +217,17 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     rng, agent = fresh()
     step, records, elapsed = 0, [], 0.0
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
+    here = numerics.of_run(config_to_dict(config), device)
     state = _read_checkpoint(ckpt_path)
     if state is not None and (state.get("protocol_hash"), state.get("config_hash"),
                               state.get("covers", [])) != (
             protocol.hash, config_hash(config), list(spec.covers)):
         state = None  # made under another protocol, config or task set: start over, never mix
+    if state is not None and state.get("numerics") is None:
+        _set_aside(ckpt_path, "does not record the numerics it was made with")
+        state = None
+    if state is not None:  # the same run, but never continued with other arithmetic
+        numerics.check_resume(str(ckpt_path), state["numerics"], here)
     if state is not None:
         try:
             agent.load_state_dict(state["agent"])
@@ -255,7 +261,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         _report(spec.key, step, protocol.train_steps, time.perf_counter() - t0, outcomes)
         _save_checkpoint(ckpt_path, {
             "run": spec.key, "protocol_hash": protocol.hash, "config_hash": config_hash(config),
-            "covers": list(spec.covers),
+            "covers": list(spec.covers), "numerics": here,
             "step": step, "agent": agent.state_dict(),
             "np_rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
             "py_random": random.getstate(), "records": [r.model_dump() for r in records],
@@ -270,7 +276,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         protocol=protocol.to_dict(), protocol_hash=protocol.hash, datasets=refs,
         code_version=provenance.code_version(), packages=dict(provenance.package_versions()),
         hardware=dict(provenance.hardware(device)),
-        torch_threads=torch.get_num_threads(), wall_time_s=round(time.perf_counter() - t0, 3),
+        torch_threads=torch.get_num_threads(), numerics=here, wall_time_s=round(time.perf_counter() - t0, 3),
         started_at=started, finished_at=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
     )
     if not spec.covers:

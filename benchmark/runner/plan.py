@@ -154,32 +154,43 @@ def replaced(runs: Sequence[RunSpec], results_root: Path) -> list[tuple[RunSpec,
     return out
 
 
-def remaining_seconds(runs: Sequence[RunSpec], todo: Sequence[RunSpec],
-                      results_root: Path) -> tuple[float, int]:
-    """What the `todo` runs of a plan will take, by the wall times of its finished runs.
+def median_wall_times(runs: Sequence[RunSpec], results_root: Path,
+                      exclude: Iterable[str] = ()) -> dict[tuple[str, str, str], float]:
+    """Median ``wall_time_s`` of the finished runs of each (profile, suite, method) in `runs`.
 
-    Each training still to do (one per task-agnostic method and seed, `share_training`) counts
-    the median ``wall_time_s`` of the finished runs of its profile, suite and method in `runs`,
-    as measured on the machines that made them; a run that will resume counts whole.
-
-    Returns:
-        (seconds of the trainings with an estimate, how many trainings have none to go by).
+    Measured on the machines that made them; runs whose key is in `exclude` (still to do, so
+    their file, if any, is stale) and unreadable files do not count.
     """
-    waiting = {r.key for r in todo}
+    skip = set(exclude)
     walls: dict[tuple[str, str, str], list[float]] = defaultdict(list)
     for r in runs:
-        if r.key in waiting:
+        if r.key in skip:
             continue
         try:
             walls[r.profile, r.suite, r.method].append(
                 float(json.loads(r.result_path(results_root).read_text())["wall_time_s"]))
         except (OSError, ValueError, KeyError, TypeError):  # an estimate, never an error
             continue
+    return {k: statistics.median(v) for k, v in walls.items()}
+
+
+def remaining_seconds(runs: Sequence[RunSpec], todo: Sequence[RunSpec],
+                      results_root: Path) -> tuple[float, int]:
+    """What the `todo` runs of a plan will take, by the wall times of its finished runs.
+
+    Each training still to do (one per task-agnostic method and seed, `share_training`) counts
+    the median ``wall_time_s`` of the finished runs of its profile, suite and method in `runs`
+    (`median_wall_times`); a run that will resume counts whole.
+
+    Returns:
+        (seconds of the trainings with an estimate, how many trainings have none to go by).
+    """
+    medians = median_wall_times(runs, results_root, exclude=(r.key for r in todo))
     seconds, unknown = 0.0, 0
     for r in share_training(todo):
-        known = walls.get((r.profile, r.suite, r.method))
+        known = medians.get((r.profile, r.suite, r.method))
         if known:
-            seconds += statistics.median(known)
+            seconds += known
         else:
             unknown += 1
     return seconds, unknown

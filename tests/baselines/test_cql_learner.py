@@ -211,20 +211,19 @@ def test_observation_space_goes_through_the_encoder():
     np.testing.assert_array_equal(a.act(obs[0]), c.act(obs[0, :, None]))
 
 
-def test_auto_matmul_dtype_follows_the_hardware_and_is_reported(monkeypatch):
+def test_the_matmul_dtype_is_the_configs_never_the_machines(monkeypatch):
     from benchmark import provenance
 
-    for flags, want in (({"avx512f"}, torch.float32), ({"avx512f", "avx512_bf16"}, torch.bfloat16),
-                        ({"amx_bf16"}, torch.bfloat16)):
+    # The hardware's bf16 support must not change what a config trains with (issue 44).
+    for flags in ({"avx512f"}, {"avx512f", "avx512_bf16"}, {"amx_bf16"}):
         monkeypatch.setattr(provenance, "cpu_flags", lambda f=flags: frozenset(f))
-        learner = CQL(6, 2, Config(hidden_dims=(16,), num_samples=2, critic_matmul_dtype="auto"))
-        assert learner.critic.hidden_dtype == want
-        batch = {"observations": torch.randn(4, 6), "actions": torch.rand(4, 2) * 2 - 1,
-                 "rewards": torch.zeros(4), "next_observations": torch.randn(4, 6),
-                 "terminated": torch.zeros(4)}
-        assert learner.update(batch)["critic/bf16"] == float(want == torch.bfloat16)
-    with pytest.raises(ValueError, match="critic_matmul_dtype 'fp8'"):
-        CQL(6, 2, Config(critic_matmul_dtype="fp8"))
+        for name, want in (("float32", torch.float32), ("bfloat16", torch.bfloat16)):
+            learner = CQL(6, 2, Config(hidden_dims=(16,), num_samples=2,
+                                       critic_matmul_dtype=name))
+            assert learner.critic.hidden_dtype == want
+    for bad in ("auto", "fp8"):
+        with pytest.raises(ValueError, match=f"critic_matmul_dtype '{bad}'"):
+            CQL(6, 2, Config(critic_matmul_dtype=bad))
 
 
 def test_the_reward_transform_is_cqls_antmaze_reward_and_off_by_default():

@@ -21,7 +21,8 @@ def test_devices_this_machine_cannot_train_on_are_refused(device):
 
 def test_cpu_results_keep_their_hardware_fields():
     provenance.check_device("cpu")
-    assert set(provenance.hardware("cpu")) == {"cpu", "cores", "platform", "python"}
+    assert set(provenance.hardware("cpu")) == {"cpu", "cpu_id", "cpu_flags", "cores", "platform",
+                                               "python"}  # no device field on cpu
 
 
 @pytest.mark.skipif(CUDA, reason="this machine has CUDA")
