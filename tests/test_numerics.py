@@ -6,8 +6,14 @@ import pytest
 import torch
 
 from benchmark import numerics, protocol
-from benchmark.agent import config_hash, config_to_dict, hash_config_dict, load_method, methods
-from benchmark.agent import run_config
+from benchmark.agent import (
+    config_hash,
+    config_to_dict,
+    hash_config_dict,
+    load_method,
+    methods,
+    run_config,
+)
 from benchmark.numerics import NumericsError
 from benchmark.results import check_file, load_result
 from benchmark.runner.loop import run

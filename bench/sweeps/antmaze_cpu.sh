@@ -14,6 +14,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 SUITE=${SUITE:-antmaze-medium}
-.venv/bin/python -m benchmark.cli run --profile cpu --suite "$SUITE" ${METHODS:+--methods "$METHODS"} \
+.venv/bin/python -m benchmark.cli run --profile cpu --suite "$SUITE" ${METHODS:+--methods "$METHODS"} ${DEADLINE:+--deadline "$DEADLINE"} \
   --seeds "${SEEDS:-0,1,2}" --workers "${WORKERS:-1}" --force ${RESULTS:+--results "$RESULTS"} \
   ${THREADS:+--threads "$THREADS"}

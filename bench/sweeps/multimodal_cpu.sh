@@ -15,6 +15,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 METHODS=${METHODS:-ceborl,rce-examples,oril,d-cql,bc}
-.venv/bin/python -m benchmark.cli run --profile cpu --suite multimodal --methods "$METHODS" \
+.venv/bin/python -m benchmark.cli run --profile cpu --suite multimodal --methods "$METHODS" ${DEADLINE:+--deadline "$DEADLINE"} \
   --seeds "${SEEDS:-0,1,2}" --workers "${WORKERS:-1}" ${RESULTS:+--results "$RESULTS"} \
   ${THREADS:+--threads "$THREADS"} ${FORCE:+--force}

@@ -83,6 +83,29 @@ class _Tracker:
             print(f"runs: {description}", file=sys.stderr, flush=True)
 
 
+#: Says why a run must not start now (a reason to print), or None to start it (`execute`).
+Admit = Callable[[RunSpec], "str | None"]
+
+
+class _Queue:
+    """The runs still to start, in plan order; `admit` may hold a run back (then it is skipped)."""
+
+    def __init__(self, todo: Sequence[RunSpec], admit: Admit | None) -> None:
+        self.todo, self.admit = list(todo), admit
+        self.skipped: list[tuple[str, str]] = []
+
+    def next(self) -> RunSpec | None:
+        """The next run to start now, or None when none is left (held ones are skipped)."""
+        while self.todo:
+            spec = self.todo.pop(0)
+            why = self.admit(spec) if self.admit is not None else None
+            if why is None:
+                return spec
+            self.skipped.append((spec.key, why))
+            print(f"{spec.key}: not started: {why}", file=sys.stderr, flush=True)
+        return None
+
+
 def execute(
     runs: Sequence[RunSpec],
     workers: int = 1,
@@ -93,6 +116,7 @@ def execute(
     show_progress: bool = True,
     threads: int | None = None,
     device: str = "cpu",
+    admit: Admit | None = None,
 ) -> list[Path]:
     """Run every pending run of `runs`; return the result paths written.
 
@@ -106,6 +130,9 @@ def execute(
         show_progress: Show a rich progress bar.
         threads: torch threads per run (default: `threads_per_worker`).
         device: torch device each run trains on (`benchmark.runner.loop.run`).
+        admit: Asked as each run is about to start (a slot just freed): None starts it, a
+            reason skips it (printed; `deadline_gate`). Runs start one by one, never all queued
+            at once, so the answer is given at the time the run would really start.
     """
     todo = share_training(pending(runs, results_root))
     if not todo:
@@ -113,14 +140,15 @@ def execute(
     work_root = paths.runs_root(work_root)  # here, not in a worker that may start elsewhere
     if ray:
         return _execute_ray(todo, workers, results_root, work_root, ray_address, show_progress,
-                            threads, device)
+                            threads, device, admit)
     threads = threads or threads_per_worker(workers)
     tracker = _Tracker(len(todo), workers, show_progress)
+    queue = _Queue(todo, admit)
     out: list[Path] = []
     failures: list[tuple[str, str]] = []
     with tracker.progress:
         if workers <= 1:
-            for spec in todo:
+            while (spec := queue.next()) is not None:
                 tracker.running = 1
                 tracker.update()
                 t = time.perf_counter()
@@ -131,6 +159,7 @@ def execute(
                 tracker.durations.append(time.perf_counter() - t)
                 tracker.running, tracker.done = 0, tracker.done + 1
                 tracker.update()
+            _skipped(tracker, queue)
             if failures:
                 raise RunFailures(failures)
             return out
@@ -138,22 +167,34 @@ def execute(
         # the pool's workers stop with it (Ctrl-C, SIGTERM); their checkpoints resume.
         with worker_pool(workers, initializer=_pin, initargs=(threads,)) as pool:
             started, keys = {}, {}
-            futures = set()
-            for spec in todo:
-                f = pool.submit(execute_mod.run, spec, results_root, work_root, threads, device)
-                started[f], keys[f] = time.perf_counter(), spec.key
-                futures.add(f)
+            futures: set = set()
+
+            def fill() -> None:
+                while len(futures) < workers and (spec := queue.next()) is not None:
+                    f = pool.submit(execute_mod.run, spec, results_root, work_root, threads,
+                                    device)
+                    started[f], keys[f] = time.perf_counter(), spec.key
+                    futures.add(f)
+
+            fill()
             while futures:
-                tracker.running = min(workers, len(futures))
+                tracker.running = len(futures)
                 tracker.update()
                 finished, futures = wait(futures, timeout=1.0, return_when=FIRST_COMPLETED)
                 for f in finished:
                     tracker.finish(keys[f], started[f], f.result, out, failures)
+                fill()
             tracker.running = 0
-            tracker.update()
+            _skipped(tracker, queue)
     if failures:
         raise RunFailures(failures)
     return out
+
+
+def _skipped(tracker: _Tracker, queue: _Queue) -> None:
+    """Count the runs `admit` held back as done for the bar (they are not failures)."""
+    tracker.done += len(queue.skipped)
+    tracker.update()
 
 
 def _run_remote(spec: RunSpec, results_root: Path, work_root: Path | None, threads: int,
@@ -164,7 +205,7 @@ def _run_remote(spec: RunSpec, results_root: Path, work_root: Path | None, threa
 
 def _execute_ray(todo: Sequence[RunSpec], workers: int, results_root: Path,
                  work_root: Path | None, address: str | None, show: bool,
-                 threads: int | None, device: str) -> list[Path]:
+                 threads: int | None, device: str, admit: Admit | None = None) -> list[Path]:
     import ray
 
     started_here = not ray.is_initialized()
@@ -180,23 +221,33 @@ def _execute_ray(todo: Sequence[RunSpec], workers: int, results_root: Path,
         # unless told otherwise, and Ray schedules as many runs as the cluster has CPUs.
         threads = threads or (1 if address else threads_per_worker(workers, int(cpus)))
         remote = ray.remote(num_cpus=threads)(_run_remote)
-        pending_refs = {remote.remote(s, results_root, work_root, threads, device):
-                        time.perf_counter() for s in todo}
-        keys = dict(zip(pending_refs, [s.key for s in todo], strict=True))
+        slots = max(1, int(cpus) // threads)
+        queue = _Queue(todo, admit)
+        started: dict[Any, float] = {}
+        keys: dict[Any, str] = {}
         failures: list[tuple[str, str]] = []
-        tracker = _Tracker(len(todo), max(1, int(cpus) // threads), show)
-        out = []
+        tracker = _Tracker(len(todo), slots, show)
+        out: list[Path] = []
+        refs: list = []
+
+        def fill() -> None:  # as many as the cluster runs at once, each admitted when it starts
+            while len(refs) < slots and (spec := queue.next()) is not None:
+                ref = remote.remote(spec, results_root, work_root, threads, device)
+                started[ref], keys[ref] = time.perf_counter(), spec.key
+                refs.append(ref)
+
         with tracker.progress:
-            refs = list(pending_refs)
+            fill()
             while refs:
-                tracker.running = min(len(refs), max(1, int(cpus) // threads))
+                tracker.running = len(refs)
                 tracker.update()
-                ready, refs = ray.wait(refs, num_returns=1, timeout=1.0)
+                ready, refs[:] = ray.wait(refs, num_returns=1, timeout=1.0)
                 for r in ready:
-                    tracker.finish(keys[r], pending_refs[r], lambda r=r: Path(ray.get(r)), out,
+                    tracker.finish(keys[r], started[r], lambda r=r: Path(ray.get(r)), out,
                                    failures)
+                fill()
             tracker.running = 0
-            tracker.update()
+            _skipped(tracker, queue)
         if failures:
             raise RunFailures(failures)
         return out

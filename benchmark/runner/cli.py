@@ -6,6 +6,7 @@ Mounted into the main CLI (``benchmark/cli.py``); also runnable as
 
 from __future__ import annotations
 
+import datetime as dt
 from pathlib import Path
 from typing import Annotated
 
@@ -74,6 +75,25 @@ def _time_left(runs: list, todo: list, results: Path, workers: int) -> str:
             + (f" (~{hours / workers:.1f} h over {workers} workers)" if workers > 1 else ""))
 
 
+def parse_deadline(text: str, now: dt.datetime | None = None) -> float:
+    """``--deadline`` as seconds since the epoch (see `run`); a bad value is a user error."""
+    now = now or dt.datetime.now(dt.UTC)
+    value = text.strip()
+    minutes = value[:-1] if value.endswith("m") else value
+    if minutes.replace(".", "", 1).isdigit():
+        return (now + dt.timedelta(minutes=float(minutes))).timestamp()
+    try:
+        if len(value) <= 5 and ":" in value:
+            hour, minute = (int(x) for x in value.split(":"))
+            when = now.replace(hour=hour, minute=minute, second=0, microsecond=0)
+            return (when if when > now else when + dt.timedelta(days=1)).timestamp()
+        when = dt.datetime.fromisoformat(value)
+        return (when if when.tzinfo else when.replace(tzinfo=dt.UTC)).timestamp()
+    except ValueError:
+        raise ValueError(f"--deadline {text!r}: give a UTC clock time (11:45), an ISO date-time "
+                         "(2026-12-25T11:45) or minutes from now (90)") from None
+
+
 @app.command()
 def run(
     profile: Profile = DEFAULT_PROFILE,
@@ -99,6 +119,10 @@ def run(
     force: Annotated[bool, typer.Option(
         "--force", help="Rerun runs whose existing result is stale or invalid; the old file is "
                         "kept under <results>/history/.")] = False,
+    deadline: Annotated[str | None, typer.Option(
+        help="Start no run that cannot end by then, by the median wall time of its method's "
+             "finished runs: a UTC clock time (HH:MM, the next one), an ISO date-time, or "
+             "minutes from now (90 or 90m).")] = None,
 ) -> None:
     """Plan the runs and execute the missing ones (finished runs are skipped, others resume).
 
@@ -134,11 +158,18 @@ def run(
     if problems:
         raise typer.Exit(1)
     from benchmark.runner.backends import RunFailures
+    from benchmark.runner.plan import deadline_gate
 
+    admit = None
+    if deadline is not None:
+        until = parse_deadline(deadline)
+        typer.echo(f"deadline {dt.datetime.fromtimestamp(until, dt.UTC):%Y-%m-%d %H:%M} UTC: "
+                   "a run starts only if its method's median wall time ends before it")
+        admit = deadline_gate(runs, results, until)
     failed: RunFailures | None = None
     try:
         execute(todo, workers=workers, results_root=results, ray=ray, ray_address=ray_address,
-                threads=threads, device=device)
+                threads=threads, device=device, admit=admit)
     except RunFailures as err:
         failed = err
     for r in todo:  # where each result went, and what it scored

@@ -276,7 +276,8 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
         protocol=protocol.to_dict(), protocol_hash=protocol.hash, datasets=refs,
         code_version=provenance.code_version(), packages=dict(provenance.package_versions()),
         hardware=dict(provenance.hardware(device)),
-        torch_threads=torch.get_num_threads(), numerics=here, wall_time_s=round(time.perf_counter() - t0, 3),
+        torch_threads=torch.get_num_threads(), numerics=here,
+        wall_time_s=round(time.perf_counter() - t0, 3),
         started_at=started, finished_at=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
     )
     if not spec.covers:

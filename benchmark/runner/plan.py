@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import json
 import statistics
+import time
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -155,23 +156,58 @@ def replaced(runs: Sequence[RunSpec], results_root: Path) -> list[tuple[RunSpec,
 
 
 def median_wall_times(runs: Sequence[RunSpec], results_root: Path,
-                      exclude: Iterable[str] = ()) -> dict[tuple[str, str, str], float]:
+                      exclude: Iterable[str] = (), cpu_id: str | None = None,
+                      ) -> dict[tuple[str, str, str], float]:
     """Median ``wall_time_s`` of the finished runs of each (profile, suite, method) in `runs`.
 
-    Measured on the machines that made them; runs whose key is in `exclude` (still to do, so
-    their file, if any, is stale) and unreadable files do not count.
+    Measured on the machines that made them; with `cpu_id` (`benchmark.provenance.hardware`),
+    a method with runs made on that CPU counts those only. Runs whose key is in `exclude` (still
+    to do, so their file, if any, is stale) and unreadable files do not count.
     """
     skip = set(exclude)
     walls: dict[tuple[str, str, str], list[float]] = defaultdict(list)
+    here: dict[tuple[str, str, str], list[float]] = defaultdict(list)
     for r in runs:
         if r.key in skip:
             continue
         try:
-            walls[r.profile, r.suite, r.method].append(
-                float(json.loads(r.result_path(results_root).read_text())["wall_time_s"]))
+            raw = json.loads(r.result_path(results_root).read_text())
+            wall = float(raw["wall_time_s"])
         except (OSError, ValueError, KeyError, TypeError):  # an estimate, never an error
             continue
-    return {k: statistics.median(v) for k, v in walls.items()}
+        walls[r.profile, r.suite, r.method].append(wall)
+        if cpu_id is not None and (raw.get("hardware") or {}).get("cpu_id") == cpu_id:
+            here[r.profile, r.suite, r.method].append(wall)
+    return {k: statistics.median(here.get(k) or v) for k, v in walls.items()}
+
+
+def deadline_gate(runs: Sequence[RunSpec], results_root: Path, deadline: float,
+                  clock: Callable[[], float] = time.time) -> Callable[[RunSpec], str | None]:
+    """An `admit` for `benchmark.runner.execute` that starts no run that cannot end by `deadline`.
+
+    `deadline`: seconds since the epoch. A run is held back when now plus the median wall time
+    of its method's finished runs in `runs` (`median_wall_times`, those made on this CPU where
+    there are some; asked again at each start, so a run finished meanwhile counts) is past it. A
+    method with no finished run has nothing to go by and starts. A run resuming from a
+    checkpoint counts whole: an overestimate, never an overrun.
+    """
+    from benchmark.provenance import hardware
+
+    cpu_id = str(hardware()["cpu_id"])
+
+    def admit(spec: RunSpec) -> str | None:
+        done = [r for r in runs if is_done(r, results_root)]
+        median = median_wall_times(done, results_root, cpu_id=cpu_id).get(
+            (spec.profile, spec.suite, spec.method))
+        now = clock()
+        if median is not None and now + median > deadline:
+            end = time.strftime("%H:%M", time.gmtime(deadline))
+            return (f"its method's runs take {median / 60:.0f} min (median of its finished "
+                    f"runs) and the deadline {end} UTC is {max(0, deadline - now) / 60:.0f} "
+                    "min away")
+        return None
+
+    return admit
 
 
 def remaining_seconds(runs: Sequence[RunSpec], todo: Sequence[RunSpec],

@@ -108,3 +108,40 @@ def test_time_left_is_the_median_wall_time_of_each_methods_finished_runs(tmp_pat
     assert _time_left(random, random, tmp_path, 1) == ""
     random[2].result_path(tmp_path).write_text("{broken")  # an estimate is never an error
     assert remaining_seconds(runs, todo, tmp_path) == (7 * 250.0 + 2 * 900.0, 0)
+
+
+def test_a_deadline_starts_only_runs_whose_methods_median_ends_before_it(tmp_path, capsys):
+    import json
+
+    from benchmark.runner import execute
+    from benchmark.runner.cli import parse_deadline
+    from benchmark.runner.plan import deadline_gate
+
+    results = tmp_path / "results"
+    runs = plan("smoke", ["toy"], ["bc", "random"], seeds=[0, 1])
+    first = [r for r in runs if r.seed == 0]
+    execute(first, results_root=results, work_root=tmp_path / "w", show_progress=False)
+    bc = next(r for r in first if r.method == "bc").result_path(results)
+    raw = json.loads(bc.read_text())
+    raw["wall_time_s"] = 10_000.0  # as if bc ran 2.8 h on this machine (not part of any hash)
+    bc.write_text(json.dumps(raw))
+    later = [r for r in runs if r.seed == 1]
+    now = 1_000.0
+    gate = deadline_gate(runs, results, deadline=now + 100, clock=lambda: now)
+    held, ran = "bc", "random"
+    assert gate(next(r for r in later if r.method == held)) is not None
+    assert gate(next(r for r in later if r.method == ran)) is None
+    written = execute(later, results_root=results, work_root=tmp_path / "w",
+                      show_progress=False, admit=gate)
+    assert [p.parts[-2] for p in written] == [ran]
+    assert f"smoke/toy/{held}/seed1: not started: its method's runs take" in capsys.readouterr().err
+    # a method with no finished run has nothing to go by and starts
+    assert deadline_gate(later, tmp_path / "empty", deadline=now, clock=lambda: now)(later[0]) \
+        is None
+    start = __import__("datetime").datetime(2026, 12, 25, 9, 0, tzinfo=__import__("datetime").UTC)
+    assert parse_deadline("90", start) - start.timestamp() == 5400
+    assert parse_deadline("30m", start) - start.timestamp() == 1800
+    assert parse_deadline("11:45", start) - start.timestamp() == 2 * 3600 + 45 * 60
+    assert parse_deadline("08:00", start) - start.timestamp() == 23 * 3600  # the next 08:00
+    with pytest.raises(ValueError, match="--deadline 'soon'"):
+        parse_deadline("soon", start)
