@@ -40,6 +40,12 @@ PROFILES = ("smoke", "cpu", "paper", "ci")
 #: Success metric name: an episode succeeds if ``info["success"]`` is true at any step.
 ANY_STEP = "any_step"
 
+#: How the tables summarise a cell, a difference or a level test (`benchmark.stats`): the one
+#: interval method, named the same in every result's protocol, caption, finding and page.
+INTERVAL_METHOD = ("95% hierarchical bootstrap interval (seeds resampled, then each seed's "
+                   "episodes: Beta(k+1/2, n-k+1/2)), 10,000 draws, holding the observed mean; "
+                   "none from one seed")
+
 #: Evaluation reset seeds start here: far above the seeds datasets use, so no evaluation episode
 #: starts from a state a dataset episode started from.
 EVAL_SEED_BASE = 1_000_000_000
@@ -85,7 +91,8 @@ class Protocol:
     eval_episodes: int
     seeds: tuple[int, ...]
     success_metric: str = ANY_STEP
-    aggregate: str = "mean over seeds +- 95% t-interval; IQM + stratified bootstrap (rliable)"
+    aggregate: str = ("mean over seeds with a " + INTERVAL_METHOD
+                      + "; IQM and P(improvement): rliable, stratified bootstrap")
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -140,13 +147,21 @@ class Protocol:
 _FIXED_FIELDS = {"data_loader": "benchmark.data:load", "env_module": "benchmark.envs"}
 
 
+#: `Protocol.aggregate` describes how the tables summarise runs; it changes nothing a run does,
+#: so it is not hashed: its value when hashes were first taken stands in for whatever a protocol
+#: says, and every earlier hash holds while the description can tell the truth (issue 44: it said
+#: "t-interval" while the tables drew a bootstrap).
+_UNHASHED = {"aggregate": "mean over seeds +- 95% t-interval; IQM + stratified bootstrap (rliable)"}
+
+
 def protocol_hash(protocol: dict) -> str:
     """sha256 (first 16 hex digits) of a protocol dict's canonical JSON.
 
     Used for a live `Protocol` and for the protocol a result file recorded, so a result can be
-    checked against the protocol it claims (`benchmark.results.check`).
+    checked against the protocol it claims (`benchmark.results.check`). `_UNHASHED` fields do
+    not count.
     """
-    canonical = {**_FIXED_FIELDS, **protocol}
+    canonical = {**_FIXED_FIELDS, **protocol, **_UNHASHED}
     blob = json.dumps(canonical, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 

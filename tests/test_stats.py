@@ -48,25 +48,57 @@ def test_probability_of_improvement():
     assert stats.probability_of_improvement(x, x, reps=200).value == pytest.approx(0.5)
 
 
-def test_bootstrap_interval_stays_in_the_scores_range_where_a_t_interval_does_not():
-    from benchmark.stats import bootstrap_ci, mean_ci
+def test_probability_of_improvement_is_rliables_statistic():
+    from rliable import metrics
 
-    scores = np.array([0.0, 0.0, 1.0])  # door-close: one seed of three solved it
-    t, b = mean_ci(scores), bootstrap_ci(scores)
+    rng = np.random.default_rng(3)
+    for shape_x, shape_y in (((3, 4), (3, 4)), ((5, 2), (2, 2)), ((3, 1), (4, 1))):
+        x = rng.integers(0, 4, size=shape_x) / 4  # ties, as success rates have
+        y = rng.integers(0, 4, size=shape_y) / 4
+        p = stats.probability_of_improvement(x, y, reps=500)
+        assert p.value == pytest.approx(metrics.probability_of_improvement(x, y))
+        assert 0 <= p.low <= p.value <= p.high <= 1
+        assert stats.probability_of_improvement(x, y, reps=500) == p  # seeded
+
+
+def test_hierarchical_intervals_stay_within_what_their_quantity_can_be():
+    from benchmark.stats import Counts, difference, interval, mean_ci, versus_level
+
+    door_close = Counts.from_rates(np.array([[0.0], [0.0], [1.0]]), 50)  # one seed of three
+    t, h = mean_ci(door_close.rates.ravel()), interval(door_close)
     assert t.low < 0 and t.high > 1  # the t-interval leaves [0, 1]
-    assert 0 <= b.low <= b.value <= b.high <= 1 and b.value == pytest.approx(1 / 3)
-    assert bootstrap_ci(scores) == b  # seeded: tables re-render identically
-    one = bootstrap_ci(np.array([0.4]))  # one seed: no interval
-    assert one.value == 0.4 and np.isnan(one.low) and np.isnan(one.high)
+    assert 0 <= h.low <= h.value <= h.high <= 1 and h.value == pytest.approx(1 / 3)
+    assert interval(door_close) == h  # seeded: tables re-render identically
+    one, zero = Counts.from_rates(np.ones((3, 2)), 50), Counts.from_rates(np.zeros((3, 2)), 50)
+    d = difference(one, zero)
+    assert -1 <= d.low <= d.value == 1.0 <= d.high <= 1
+    lv = versus_level(zero, 0.1)
+    assert lv.value == pytest.approx(-0.1) and -0.1 <= lv.low <= lv.value <= lv.high <= 0.9
+    assert not interval(Counts.from_rates(np.array([[0.4]]), 50)).bounded  # one seed
 
 
-def test_rliable_statistics_of_one_run_have_no_interval():
-    """rliable resamples runs within tasks: one run would give a zero-width 'certain' interval."""
-    one, many = np.array([[0.2, 0.9, 0.4, 0.6]]), np.random.default_rng(3).random((3, 4))
-    q = stats.iqm(one)
-    assert q.value == pytest.approx(sps.trim_mean(one.ravel(), 0.25)) and not q.bounded
-    assert q.text() == f"{q.value:.2f} (no interval)"
-    for x, y in ((one, many), (many, one)):
-        p = stats.probability_of_improvement(x, y, reps=100)
-        assert 0 <= p.value <= 1 and not p.bounded
-    assert stats.probability_of_improvement(many, many + 1, reps=100).bounded
+def test_equal_seeds_do_not_read_as_certainty():
+    from benchmark.stats import Counts, interval
+
+    half = interval(Counts.from_rates(np.full((3, 4), 0.5), 50))  # three identical seeds
+    assert half.low < 0.5 < half.high and half.high - half.low > 0.03
+    none = interval(Counts.from_rates(np.zeros((3, 4)), 50))  # never a success: [0, a little]
+    assert none.low == none.value == 0.0 < none.high < 0.02
+    # more episodes, narrower: the episode level is in the interval
+    many = interval(Counts.from_rates(np.full((3, 4), 0.5), 5_000))
+    assert many.high - many.low < (half.high - half.low) / 3
+
+
+def test_seed_spread_widens_the_interval_beyond_episode_noise():
+    from benchmark.stats import Counts, interval
+
+    alike = interval(Counts.from_rates(np.array([[0.5], [0.5], [0.5]]), 150))
+    apart = interval(Counts.from_rates(np.array([[0.1], [0.5], [0.9]]), 150))
+    assert apart.high - apart.low > 3 * (alike.high - alike.low)
+
+
+def test_counts_refuse_impossible_outcomes():
+    from benchmark.stats import Counts
+
+    with pytest.raises(ValueError, match="within episodes"):
+        Counts(np.array([[5]]), np.array([[4]]))

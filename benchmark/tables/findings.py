@@ -5,9 +5,10 @@ No Sharing"). Each `Finding` names two methods of one suite and a relation; `com
 per-seed average success of both into a difference of means with a Welch 95% t-interval, and
 rliable's probability of improvement over the (seeds x tasks) scores. A finding may name a subset
 of the suite's tasks (`Finding.tasks`: "on every task" is one finding per task), and its right-hand
-side may be a level instead of a method (`Finding.level`: "near zero" is ``at_most`` 10%, with a
-one-sample t-interval of a - level). The verdict is read off the interval, never off the point
-estimate alone:
+side may be a level instead of a method (`Finding.level`: "near zero" is ``at_most`` 10%, the
+interval of a - level). Every interval is `benchmark.stats.INTERVAL_METHOD` (seeds, then
+episodes), so it lies within what the difference can be. The verdict is read off the interval,
+never off the point estimate alone:
 
     greater   (a > b):   holds if low > 0; reversed if high < 0; else inconclusive
     at_least  (a >= b):  holds if low > 0; contradicted if high < 0; else consistent
@@ -31,7 +32,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.stats as sps
 
 from benchmark import stats
 
@@ -190,7 +190,7 @@ class Comparison:
         mean_a: Method a's average success over seeds and tasks, in percent.
         mean_b: Method b's, in percent.
         diff: mean_a - mean_b (per-seed averages), in percentage points.
-        low: Lower end of its 95% Welch t-interval.
+        low: Lower end of its 95% interval (`benchmark.stats.difference`).
         high: Upper end.
         p_improvement: rliable P(a > b) with its bootstrap interval.
         seeds: (seeds of a, seeds of b).
@@ -230,50 +230,36 @@ def verdict(relation: str, low: float, high: float, margin: float = 10.0) -> str
     raise ValueError(f"unknown relation {relation!r}")
 
 
-def compare(a: np.ndarray, b: np.ndarray, relation: str, margin: float = 10.0) -> Comparison:
-    """Compare two methods from their (seeds, tasks) success fractions.
+def compare(a: stats.Counts, b: stats.Counts, relation: str,
+            margin: float = 10.0) -> Comparison:
+    """Compare two methods from their scored (seeds, tasks) outcomes.
 
     Args:
-        a: Scores of method a, one row per seed.
-        b: Scores of method b, same task columns.
+        a: Outcomes of method a, one row per seed.
+        b: Outcomes of method b, same task columns.
         relation: One of `RELATIONS`.
         margin: For ``close``, in percentage points.
     """
-    a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
-    ma, mb = 100 * a.mean(axis=1), 100 * b.mean(axis=1)
-    diff = float(ma.mean() - mb.mean())
-    if len(ma) >= 2 and len(mb) >= 2 and (ma.std() > 0 or mb.std() > 0):
-        ci = sps.ttest_ind(ma, mb, equal_var=False).confidence_interval(0.95)
-        low, high = float(ci.low), float(ci.high)
-    elif len(ma) >= 2 and len(mb) >= 2:  # every seed of both scored the same: no spread at all
-        low = high = diff
-    else:
-        low = high = float("nan")
-    poi = stats.probability_of_improvement(a, b, reps=1000)
+    d = stats.difference(a, b)
+    low, high = 100 * d.low, 100 * d.high
+    poi = stats.probability_of_improvement(a.rates, b.rates, reps=1000)
     said = verdict(relation, low, high, margin)
     for level, name in ((0.0, "floor"), (1.0, "ceiling")):
-        if np.isfinite(low) and np.all(a == level) and np.all(b == level):
+        if d.bounded and np.all(a.rates == level) and np.all(b.rates == level):
             said = f"untestable (both at {100 * level:.0f}% on every seed and task: {name})"
-    return Comparison(float(ma.mean()), float(mb.mean()), diff, low, high, poi, (len(a), len(b)),
-                      said)
+    return Comparison(100 * a.mean, 100 * b.mean, 100 * d.value, low, high, poi,
+                      (a.seeds, b.seeds), said)
 
 
-def compare_level(a: np.ndarray, level: float, relation: str, margin: float = 10.0) -> Comparison:
-    """Compare a method's (seeds, tasks) success fractions with a level (percent).
+def compare_level(a: stats.Counts, level: float, relation: str,
+                  margin: float = 10.0) -> Comparison:
+    """Compare a method's scored (seeds, tasks) outcomes with a level (percent).
 
-    The interval is the one-sample t-interval of (per-seed average - level); P(a > b) is rliable's
-    probability that a seed-task score exceeds the level. ``seeds`` reads (seeds of a, 0).
+    The interval is that of (mean success - level) (`benchmark.stats.versus_level`); P(a > b)
+    is rliable's probability that a seed-task rate exceeds the level. ``seeds`` reads (seeds, 0).
     """
-    a = np.atleast_2d(np.asarray(a, float))
-    ma = 100 * a.mean(axis=1)
-    diff = float(ma.mean() - level)
-    if len(ma) >= 2 and ma.std() > 0:
-        ci = sps.ttest_1samp(ma - level, 0.0).confidence_interval(0.95)
-        low, high = float(ci.low), float(ci.high)
-    elif len(ma) >= 2:  # every seed scored the same
-        low = high = diff
-    else:
-        low = high = float("nan")
-    poi = stats.probability_of_improvement(a, np.full_like(a, level / 100), reps=1000)
-    return Comparison(float(ma.mean()), level, diff, low, high, poi, (len(a), 0),
-                      verdict(relation, low, high, margin))
+    d = stats.versus_level(a, level / 100)
+    poi = stats.probability_of_improvement(a.rates, np.full_like(a.rates, level / 100),
+                                           reps=1000)
+    return Comparison(100 * a.mean, level, 100 * d.value, 100 * d.low, 100 * d.high, poi,
+                      (a.seeds, 0), verdict(relation, 100 * d.low, 100 * d.high, margin))

@@ -1,9 +1,10 @@
 """Render the paper tables from result files: Markdown, LaTeX and learning-curve PNGs.
 
 Every number is recomputed from the raw per-episode successes in the result files of ONE profile
-(tables never mix profiles). A cell reads ``ours +- CI (paper)``: ours is the mean over training
-seeds of each seed's success rate over the scored checkpoints x evaluation episodes, +- the 95%
-t-interval half-width over seeds; aggregate columns average the tasks within each seed first.
+(tables never mix profiles). A cell reads ``ours [low, high] (paper)``: ours is the mean over
+training seeds of each seed's success rate over the scored checkpoints x evaluation episodes, with
+its `benchmark.stats.INTERVAL_METHOD` interval; aggregate columns average the tasks within each
+seed first.
 A cell that cannot be filled says why. `aggregates.md` adds IQM and probability of improvement
 (rliable, stratified bootstrap) per suite.
 """
@@ -20,6 +21,7 @@ import numpy as np
 from benchmark import paths, stats
 from benchmark import protocol as protocol_mod
 from benchmark.agent import load_method, methods
+from benchmark.numerics import label as numerics_label
 from benchmark.results import RESULTS_ROOT
 from benchmark.tables.findings import FINDINGS, Comparison, Finding, compare, compare_level
 from benchmark.tables.scores import Collection, collect
@@ -41,8 +43,8 @@ def paper_values() -> dict:
 
 
 def column_samples(coll: Collection, col: Column,
-                   method: str) -> tuple[np.ndarray, tuple[int, ...], int] | str:
-    """A cell's per-seed scores, their seeds and the protocol's seed count, or why not."""
+                   method: str) -> tuple[stats.Counts, tuple[int, ...], int] | str:
+    """A cell's scored outcomes, their seeds and the protocol's seed count, or why not."""
     if col.suite in UNAVAILABLE:
         return UNAVAILABLE[col.suite]
     if col.suite not in protocol_mod.suites():
@@ -51,22 +53,17 @@ def column_samples(coll: Collection, col: Column,
         return NOT_IMPLEMENTED
     if (col.suite, method) in coll.stale and (col.suite, method) not in coll.runs:
         return STALE
-    by_seed = coll.seed_scores(col.suite, method)
-    if not by_seed:
+    if not coll.seed_counts(col.suite, method):
         return NOT_RUN
     p = protocol_mod.get(col.suite, coll.profile)
-    if col.task is not None:
-        got = {k: s[col.task] for k, s in by_seed.items() if col.task in s}
-    else:
-        got = {k: float(np.mean([s[t] for t in p.tasks])) for k, s in by_seed.items()
-               if all(t in s for t in p.tasks)}
-    if not got:
+    tasks = (col.task,) if col.task is not None else p.tasks
+    got = coll.counts(col.suite, method, tasks)
+    if got is None:
         # A task whose only results are stale (a rerun under way) says so, not "not run".
-        tasks = (col.task,) if col.task is not None else p.tasks
         stale = any((col.suite, method, t) in coll.stale_tasks
                     for t in coll.lacking(col.suite, method, tasks))
         return STALE if stale else NOT_RUN
-    return np.asarray(list(got.values())), tuple(got), len(p.seeds)
+    return (*got, len(p.seeds))
 
 
 def _num(v: float, unit: str) -> str:
@@ -92,7 +89,7 @@ class Cell:
         suite, method: Whose results fill it.
         task: The task, or None for the mean over the suite's tasks (per seed).
         unit: The table's unit (``"fraction"`` or ``"percent"``).
-        ours: Mean over seeds with its 95% percentile-bootstrap interval, or None.
+        ours: Mean over seeds with its `stats.INTERVAL_METHOD` interval, or None.
         reason: Why `ours` is None (not run, stale, ...), else None.
         paper: The published value as printed, or ``"-"``.
         seeds: The seeds that have a score for this cell (empty when `ours` is None).
@@ -140,8 +137,8 @@ def cell(coll: Collection, spec: TableSpec, col: Column, method: str, paper: dic
             "paper": ref}
     if isinstance(got, str):
         return Cell(**base, ours=None, reason=got)
-    vals, seeds, expected = got
-    return Cell(**base, ours=stats.bootstrap_ci(vals), reason=None, seeds=seeds,
+    counts, seeds, expected = got
+    return Cell(**base, ours=stats.interval(counts), reason=None, seeds=seeds,
                 expected=expected)
 
 
@@ -201,10 +198,59 @@ def to_latex(title: str, header: list[str], rows: list[list[str]], note: str) ->
 
 def _note(spec: TableSpec, profile: str) -> str:
     unit = "success rate in %" if spec.unit == "percent" else "success rate (fraction)"
-    return (f"Profile `{profile}`. Cells: ours, mean over seeds [95% percentile-bootstrap "
-            f"interval over seeds, within the score's range; none from one seed] (paper: "
-            f"{spec.paper}, as published: mean ± its 95% CI); {unit}. "
-            "Scores use the final checkpoints fixed by the protocol, never the best one.")
+    settings = " ".join(setting(suite, profile, [m for m, _ in spec.methods])
+                        for suite in dict.fromkeys(c.suite for c in spec.columns))
+    return (f"Profile `{profile}`. Cells: ours, mean over seeds [{stats.INTERVAL_METHOD}] "
+            f"(paper: {spec.paper}, as published: mean ± its 95% CI); {unit}. "
+            "Scores use the final checkpoints fixed by the protocol, never the best one."
+            + (f" {settings}" if settings else ""))
+
+
+def setting(suite: str, profile: str, method_names: list[str]) -> str:
+    """``"multimodal here: state observations, 50,000 updates, networks 2x256; paper: ..."``.
+
+    What a table's numbers were trained with beside what the paper trained with (the suite's
+    paper profile), from the protocols and the methods' configs; "" for a suite that has no
+    protocol at `profile`.
+    """
+    try:
+        here = protocol_mod.get(suite, profile)
+    except KeyError:
+        return ""
+    installed = methods()
+
+    def describe(p: protocol_mod.Protocol) -> str:
+        sizes = sorted({"x".join(map(str, dims)) for m in method_names if m in installed
+                        for dims in _hidden_dims(configs_dict(m, suite, p.profile))})
+        obs = "image observations" if p.images else "state observations"
+        return (f"{obs}, {p.train_steps:,} updates"
+                + (f", networks {' / '.join(sizes)}" if sizes else ""))
+
+    text = f"{suite} at `{profile}`: {describe(here)}"
+    if profile != "paper":
+        try:
+            text += f"; the paper: {describe(protocol_mod.get(suite, 'paper'))}"
+        except KeyError:
+            pass
+    return text + "."
+
+
+def configs_dict(method: str, suite: str, profile: str) -> dict:
+    """The config `method` trains with on `suite` at `profile`, as a dict."""
+    from benchmark.agent import config_to_dict, run_config
+
+    return config_to_dict(run_config(load_method(method), suite, profile))
+
+
+def _hidden_dims(config: dict) -> list[tuple[int, ...]]:
+    """Every ``hidden_dims`` of a config dict, at any depth (critics, actor, classifier)."""
+    found = []
+    for key, value in config.items():
+        if isinstance(value, dict):
+            found += _hidden_dims(value)
+        elif key == "hidden_dims" and isinstance(value, list | tuple):
+            found.append(tuple(value))
+    return found
 
 
 def provenance(coll: Collection, pairs: list[tuple[str, str]]) -> str:
@@ -219,8 +265,13 @@ def provenance(coll: Collection, pairs: list[tuple[str, str]]) -> str:
         data = ", ".join(sorted({f"{d.id}@{d.sha256[:12]}" for r in runs for d in r.datasets}))
         diverged = ", ".join(f"seed {r.seed} at step {r.diverged_at}"
                              for r in sorted(runs, key=lambda r: r.seed) if r.diverged_at)
-        lines.append(f"- {suite}/{method}: seeds {seeds}; code {code}; data {data}"
-                     + (f"; DIVERGED (non-finite losses): {diverged}" if diverged else ""))
+        numerics = ", ".join(sorted({numerics_label(r) for r in runs}))
+        apart = "; ".join(f"set apart as {name} (seeds {','.join(map(str, seeds))})"
+                          for name, seeds in coll.apart.get((suite, method), {}).items())
+        lines.append(f"- {suite}/{method}: seeds {seeds}; {numerics} matmuls; code {code}; "
+                     f"data {data}"
+                     + (f"; DIVERGED (non-finite losses): {diverged}" if diverged else "")
+                     + (f"; {apart}" if apart else ""))
     return "\n".join(["Produced by:", *lines]) if lines else ""
 
 
@@ -313,14 +364,15 @@ def finding_rows(coll: Collection, paper: dict,
     installed = methods()
     for f in findings:
         published = _published(f, paper)
-        xa = coll.suite_scores(f.suite, f.a, f.tasks)
+        xa = coll.counts(f.suite, f.a, f.tasks)
         if f.level is not None:
             missing = () if xa is not None else (_gap(coll, f, f.a),)
-            c = None if missing else compare_level(xa, f.level, f.relation, f.margin)
+            c = None if xa is None else compare_level(xa[0], f.level, f.relation, f.margin)
         else:
-            xb = coll.suite_scores(f.suite, f.b, f.tasks)
+            xb = coll.counts(f.suite, f.b, f.tasks)
             missing = tuple(_gap(coll, f, m) for m, x in ((f.a, xa), (f.b, xb)) if x is None)
-            c = None if missing else compare(xa, xb, f.relation, f.margin)
+            c = (None if xa is None or xb is None
+                 else compare(xa[0], xb[0], f.relation, f.margin))
         note = ("" if protocol_mod.get(f.suite, coll.profile).images
                 else _on_states(f, installed))
         rows.append(FindingRow(f, c, missing, published, note))
@@ -363,10 +415,10 @@ def _published(f: Finding, paper: dict) -> str:
 
 def findings_note(profile: str) -> str:
     """What the findings table shows, and, at the smoke profile, that it means nothing."""
-    return ("Difference of the per-seed average success (a - b, percentage points) with a 95% "
-            "Welch t-interval, rliable P(a > b), and the verdict the interval allows "
+    return ("Difference of the average success (a - b, percentage points) with its "
+            f"{stats.INTERVAL_METHOD}, rliable P(a > b), and the verdict the interval allows "
             "(benchmark/tables/findings.py); against a level (\"near zero\": 10%, \"strong\": "
-            "50%, our reading of the paper's words) the one-sample interval. A finding on some "
+            "50%, our reading of the paper's words) the interval of a - level. A finding on some "
             "tasks averages those tasks. Paper: the difference of the published averages."
             + (" Smoke results check the plumbing only: these verdicts mean nothing."
                if profile == "smoke" else ""))
@@ -438,8 +490,8 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
     for suite in sorted({s for s, _ in coll.runs}):
         header, rows = leaderboard_grid(coll, suite)
         title = f"Leaderboard: {suite}"
-        note = (f"Profile `{profile}`. Success rate (fraction), mean over seeds [95% "
-                "percentile-bootstrap interval over seeds].")
+        note = (f"Profile `{profile}`. Success rate (fraction), mean over seeds "
+                f"[{stats.INTERVAL_METHOD}].")
         made_by = provenance(coll, [(su, m) for su, m in sorted(coll.runs) if su == suite])
         md = to_markdown(title, header, rows, f"{note}\n\n{made_by}" if made_by else note)
         for ext, text in (("md", md), ("tex", to_latex(title, header, rows, note))):

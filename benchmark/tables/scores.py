@@ -13,13 +13,14 @@ from __future__ import annotations
 import sys
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from benchmark import protocol as protocol_mod
+from benchmark import stats
 from benchmark.results import (
     Problem,
     ResultError,
@@ -95,6 +96,8 @@ class Collection:
         rejected: Files that failed `check` for any other reason, with their problems.
         origins: (suite, method) -> the `Source.origin` its results came from.
         files: (suite, method, task, seed) of each result in `runs` -> the file it was read from.
+        apart: (suite, method) -> the names its results of other numerics or data were set apart
+            under (`variant`), with their seeds; empty when every result rests on one.
     """
 
     profile: str
@@ -104,6 +107,8 @@ class Collection:
     rejected: dict[Path, list[Problem]] = field(default_factory=dict)
     origins: dict[tuple[str, str], Origin] = field(default_factory=dict)
     files: dict[tuple[str, str, str | None, int], Path] = field(default_factory=dict)
+    apart: dict[tuple[str, str], dict[str, list[int]]] = field(
+        default_factory=lambda: defaultdict(dict))
 
     @property
     def stale(self) -> set[tuple[str, str]]:
@@ -114,16 +119,37 @@ class Collection:
         """The file `result` (one of `runs`) was read from."""
         return self.files[(result.suite, result.method, result.task, result.seed)]
 
-    def seed_scores(self, suite: str, method: str) -> dict[int, dict[str, float]]:
-        """Seed -> task -> success rate over the scored checkpoints x evaluation episodes."""
+    def seed_counts(self, suite: str, method: str) -> dict[int, dict[str, tuple[int, int]]]:
+        """Seed -> task -> (successes, episodes) over the scored checkpoints x episodes."""
         counts: dict[int, dict[str, list[int]]] = defaultdict(lambda: defaultdict(lambda: [0, 0]))
         for s in self.scores:
             if s.suite == suite and s.method == method and s.scored:
                 c = counts[s.seed][s.task]
                 c[0] += s.successes
                 c[1] += s.episodes
-        return {seed: {t: hits / n for t, (hits, n) in tasks.items()}
+        return {seed: {t: (hits, n) for t, (hits, n) in tasks.items()}
                 for seed, tasks in sorted(counts.items())}
+
+    def seed_scores(self, suite: str, method: str) -> dict[int, dict[str, float]]:
+        """Seed -> task -> success rate over the scored checkpoints x evaluation episodes."""
+        return {seed: {t: hits / n for t, (hits, n) in tasks.items()}
+                for seed, tasks in self.seed_counts(suite, method).items()}
+
+    def counts(self, suite: str, method: str,
+               tasks: Sequence[str] = ()) -> tuple[stats.Counts, tuple[int, ...]] | None:
+        """(`stats.Counts` over `tasks`, their seeds) of the seeds that have every task, or None.
+
+        `tasks` defaults to every task of the suite; the intervals of cells and findings are
+        drawn from these (`benchmark.stats.INTERVAL_METHOD`).
+        """
+        tasks = tuple(tasks) or protocol_mod.get(suite, self.profile).tasks
+        by_seed = {k: s for k, s in self.seed_counts(suite, method).items()
+                   if all(t in s for t in tasks)}
+        if not by_seed:
+            return None
+        hits = [[s[t][0] for t in tasks] for s in by_seed.values()]
+        episodes = [[s[t][1] for t in tasks] for s in by_seed.values()]
+        return stats.Counts(np.asarray(hits), np.asarray(episodes)), tuple(by_seed)
 
     def suite_scores(self, suite: str, method: str,
                      tasks: tuple[str, ...] = ()) -> np.ndarray | None:
@@ -148,6 +174,45 @@ class Collection:
             if (s.suite, s.method, s.task) == (suite, method, task):
                 out[s.seed].append((s.step, s.successes / s.episodes))
         return {seed: sorted(points) for seed, points in sorted(out.items())}
+
+
+def variant(result: RunResult) -> str:
+    """What a result's numbers rest on besides its method: numerics and dataset content ids."""
+    from benchmark.numerics import label
+
+    data = ", ".join(f"{d.id}@{d.sha256[:12]}" for d in result.datasets)
+    return f"{label(result)}; {data}"
+
+
+def _set_apart(coll: Collection) -> None:
+    """Keep results of other numerics or other data out of a method's cells: shown apart, named.
+
+    A (suite, method) whose current results rest on more than one `variant` keeps, under its
+    own name, the variant with the most results (ties: the first by name); each other variant
+    becomes a method of its own, ``"<method> [<variant>]"``, in `Collection.runs` and the score
+    records, so the leaderboard lists it by itself and no cell averages across them.
+    `Collection.apart` records each such split.
+    """
+    for key, results in list(coll.runs.items()):
+        groups: dict[str, list[RunResult]] = defaultdict(list)
+        for r in results:
+            groups[variant(r)].append(r)
+        if len(groups) < 2:
+            continue
+        keep = sorted(groups, key=lambda v: (-len(groups[v]), v))[0]
+        suite, method = key
+        coll.runs[key] = groups[keep]
+        for name, group in groups.items():
+            if name == keep:
+                continue
+            other = f"{method} [{name}]"
+            coll.apart[key][other] = [r.seed for r in group]
+            coll.runs[(suite, other)] = group
+            coll.origins[(suite, other)] = coll.origins[key]
+            seeds = {(r.task, r.seed) for r in group}
+            coll.scores = [replace(s, method=other) if s.suite == suite and s.method == method
+                           and ((None, s.seed) in seeds or (s.task, s.seed) in seeds) else s
+                           for s in coll.scores]
 
 
 def _sources(roots: Path | str | Source | Sequence[Path | str | Source]) -> list[Source]:
@@ -202,6 +267,7 @@ def collect(roots: Path | str | Source | Sequence[Path | str | Source], profile:
             runs[(result.suite, result.method)].append(result)
             coll.scores.extend(records(result))
     coll.runs = dict(runs)
+    _set_apart(coll)
     if strict and coll.rejected:
         raise ResultError("results that cannot be scored:\n" + "\n".join(
             f"{path}: " + "; ".join(map(str, problems))

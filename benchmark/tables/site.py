@@ -214,7 +214,7 @@ def _cell_td(c: Cell, profile: str, href: str | None, paper: bool) -> str:
         return f'<td class="none" data-profile="{esc(profile)}">{text}</td>'
     seeds = ",".join(map(str, c.seeds))
     title = (f"profile {profile}; mean over seeds {seeds} of each seed's success rate over the "
-             "scored checkpoints; 95% percentile-bootstrap interval over seeds"
+             f"scored checkpoints; {stats.INTERVAL_METHOD}"
              + (f"; only {len(c.seeds)} of the protocol's {c.expected} seeds" if c.missing_seeds
                 else "") + "; click for provenance")
     inner = f'<span class="ours">{esc(c.interval_text)}</span>{esc(c.missing_seeds)}'
@@ -333,7 +333,7 @@ def suite_page(coll: Collection, suite: str, meta: dict[str, dict[str, str | Non
             f"{p.train_steps} training steps, the final {p.scored_checkpoints} checkpoints "
             f"scored, {p.eval_episodes} evaluation episodes per task and checkpoint, seeds "
             f"{esc(','.join(map(str, p.seeds)))}. Success rate (fraction), mean over seeds "
-            "[95% percentile-bootstrap interval over seeds]. Click a column header to sort, a "
+            f"[{esc(stats.INTERVAL_METHOD)}]. Click a column header to sort, a "
             "number for the runs behind it.</p>",
             "<h2>Leaderboard</h2>",
             f'<table class="sortable board" id="board" data-profile="{esc(profile)}" '
@@ -372,7 +372,7 @@ def suite_page(coll: Collection, suite: str, meta: dict[str, dict[str, str | Non
 def tables_page(coll: Collection, paper: dict) -> str:
     """The paper tables at one profile: ours beside the published values."""
     profile = coll.profile
-    body = ["<p>Cells: ours, mean over seeds [95% percentile-bootstrap interval over seeds] at "
+    body = [f"<p>Cells: ours, mean over seeds [{esc(stats.INTERVAL_METHOD)}] at "
             f"profile {esc(profile)}, then the paper's published value (mean ± its 95% CI). "
             "Scores use the final checkpoints fixed by the protocol, never the best one.</p>"]
     for spec in TABLES:

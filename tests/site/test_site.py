@@ -83,7 +83,7 @@ def test_findings_page_numbers_are_the_score_layers(site):
     toy = Finding("BC beats random", "a test", "toy", "bc", "random", "greater", "-")
     page = findings_page(coll, {}, (toy,))
     (row,) = _rows(page, "findings")
-    c = compare(coll.suite_scores("toy", "bc"), coll.suite_scores("toy", "random"), "greater")
+    c = compare(coll.counts("toy", "bc")[0], coll.counts("toy", "random")[0], "greater")
     assert f'data-verdict="{c.verdict}"' in row
     diff, low, high = (float(v) for v in re.search(
         r'data-value="([^"]+)" data-low="([^"]+)" data-high="([^"]+)"', row).groups())

@@ -5,6 +5,7 @@ import pytest
 
 from benchmark import protocol
 from benchmark.agent import methods
+from benchmark.stats import Counts
 from benchmark.tables.findings import (
     FINDINGS,
     RELATIONS,
@@ -14,6 +15,12 @@ from benchmark.tables.findings import (
     verdict,
 )
 from benchmark.tables.render import _published, paper_values
+
+EPISODES = 150  # scored episodes behind one (seed, task) rate, as at the cpu profile
+
+
+def C(rates):  # noqa: N802 - reads as the counts of these rates
+    return Counts.from_rates(np.asarray(rates, float), EPISODES)
 
 
 @pytest.mark.parametrize("relation, low, high, expected", [
@@ -31,30 +38,32 @@ def test_verdicts_follow_the_interval(relation, low, high, expected):
 
 
 def test_compare_on_clear_and_reversed_differences():
-    good = np.array([[0.9, 1.0], [1.0, 0.8], [0.9, 0.9]])
-    bad = np.array([[0.1, 0.0], [0.0, 0.2], [0.1, 0.1]])
+    good = C([[0.9, 1.0], [1.0, 0.8], [0.9, 0.9]])
+    bad = C([[0.1, 0.0], [0.0, 0.2], [0.1, 0.1]])
     c = compare(good, bad, "greater")
     assert c.verdict == "holds" and c.low > 0 and c.diff == pytest.approx(250 / 3)
     assert c.p_improvement.value > 0.9 and c.seeds == (3, 3)
     assert compare(bad, good, "greater").verdict == "reversed"
     assert compare(bad, good, "at_most").verdict == "holds"
-    assert compare(good, good + 0.01, "close").verdict == "holds"
+    assert compare(good, C(good.rates - 0.01), "close").verdict == "holds"
+    assert -100 <= c.low <= c.high <= 100
 
 
 @pytest.mark.parametrize("relation", list(RELATIONS))
 def test_two_methods_that_never_succeed_make_no_verdict(relation):
-    zero, one = np.zeros((3, 2)), np.ones((3, 2))
+    zero, one = C(np.zeros((3, 2))), C(np.ones((3, 2)))
     assert compare(zero, zero, relation).verdict.startswith("untestable") and "floor" in \
         compare(zero, zero, relation).verdict
     assert "ceiling" in compare(one, one, relation).verdict
-    assert compare(zero, zero[:1], relation).verdict.startswith("inconclusive (too few seeds")
-    almost = zero.copy()
+    assert compare(zero, C(np.zeros((1, 2))), relation).verdict.startswith(
+        "inconclusive (too few seeds")
+    almost = np.zeros((3, 2))
     almost[0, 0] = 0.1  # one success anywhere makes it a comparison again
-    assert not compare(almost, zero, relation).verdict.startswith("untestable")
+    assert not compare(C(almost), zero, relation).verdict.startswith("untestable")
 
 
 def test_one_seed_is_inconclusive_not_a_verdict():
-    c = compare(np.array([[1.0, 1.0]]), np.array([[0.0, 0.0]]), "greater")
+    c = compare(C([[1.0, 1.0]]), C([[0.0, 0.0]]), "greater")
     assert c.verdict.startswith("inconclusive") and np.isnan(c.low)
 
 
@@ -90,16 +99,17 @@ def test_published_values_average_the_findings_tasks():
     assert _published(g, paper) == "-"  # y has no "all"
 
 
-def test_compare_with_a_level_is_a_one_sample_interval():
-    near_zero = np.array([[0.0, 0.0], [0.0, 0.1], [0.0, 0.0], [0.0, 0.0]])
+def test_compare_with_a_level_stays_within_what_the_rate_can_be():
+    near_zero = C([[0.0, 0.0], [0.0, 0.1], [0.0, 0.0], [0.0, 0.0]])
     c = compare_level(near_zero, 10.0, "at_most")
     assert c.verdict == "holds" and c.high < 0 and c.mean_b == 10.0 and c.seeds_text == "4 / -"
-    assert c.diff == pytest.approx(100 * near_zero.mean() - 10.0)
-    strong = np.array([[0.8, 0.9], [1.0, 0.7], [0.9, 0.9]])
+    assert c.diff == pytest.approx(100 * near_zero.mean - 10.0)
+    assert -10.0 <= c.low <= c.diff <= c.high <= 90.0  # a rate minus 10 points: [-10, 90]
+    strong = C([[0.8, 0.9], [1.0, 0.7], [0.9, 0.9]])
     assert compare_level(strong, 50.0, "at_least").verdict == "holds"
     assert compare_level(strong, 10.0, "at_most").verdict == "contradicted"
-    assert compare_level(np.array([[0.1, 0.1]]), 10.0, "at_most").verdict.startswith("inconcl")
-    assert compare_level(np.full((3, 2), 0.0), 10.0, "at_most").verdict == "holds"
+    assert compare_level(C([[0.1, 0.1]]), 10.0, "at_most").verdict.startswith("inconcl")
+    assert compare_level(C(np.zeros((3, 2))), 10.0, "at_most").verdict == "holds"
 
 
 def test_a_finding_names_a_method_or_a_level_not_both():

@@ -1,4 +1,5 @@
 import json
+import re
 import shutil
 
 import pytest
@@ -50,7 +51,8 @@ def test_cells_that_cannot_be_filled_say_why(toy_results, tmp_path):
     tex = (tmp_path / "smoke" / "ds_table1.tex").read_text()
     assert r"\begin{tabular}" in tex and r"$\pm$" in tex
     board = (tmp_path / "smoke" / "leaderboard_toy.md").read_text()
-    assert "| bc | 1.00 [1.00, 1.00] |" in board
+    # every episode of both seeds succeeded: 1.00, and an interval that few episodes leave wide
+    assert re.search(r"\| bc \| 1\.00 \[0\.\d\d, 1\.00\] \|", board), board
     assert "IQM" in (tmp_path / "smoke" / "aggregates.md").read_text()
 
 
@@ -121,7 +123,7 @@ def test_a_task_whose_only_results_are_stale_says_stale_not_not_run():
     assert cell("plate-slide") == STALE  # its rerun has not landed yet
     assert cell("door-open") == NOT_RUN  # never run
     assert cell(None) == STALE  # the average lacks a stale task
-    assert cell("dial-turn")[0].tolist() == [0.1]
+    assert cell("dial-turn")[0].rates.tolist() == [[0.1]]
     coll.stale_tasks = set()
     assert cell(None) == NOT_RUN
 
@@ -168,3 +170,24 @@ def test_example_based_smoke_result_fills_its_cell(tmp_path):
     eb = (tmp_path / "tables" / "smoke" / "eb_table1.md").read_text()
     (row,) = [line for line in eb.splitlines() if line.startswith("| CEBORL |")]
     assert "[1/2 seeds]" in row and NOT_IMPLEMENTED not in row
+
+
+def test_results_on_other_data_are_shown_apart_never_averaged(toy_results, tmp_path):
+    from benchmark.tables.scores import collect
+
+    root = tmp_path / "results"
+    shutil.copytree(toy_results, root)
+    path = root / "smoke" / "toy" / "bc" / "seed1.json"
+    raw = json.loads(path.read_text())
+    real = raw["datasets"][0]["sha256"]
+    raw["datasets"][0]["sha256"] = "f" * 64  # made from other bytes of the same dataset id
+    path.write_text(json.dumps(raw))
+    coll = collect(root, "smoke")
+    (other,) = coll.apart[("toy", "bc")]
+    kept, apart = coll.counts("toy", "bc")[1], coll.counts("toy", other)[1]
+    assert len(kept) == len(apart) == 1 and {*kept, *apart} == {0, 1}  # one seed each
+    # the name says what the set-apart seed rests on: the other bytes, or the real ones
+    assert ("ffffffffffff" in other) == (apart == (1,)) and (real[:12] in other) == (apart == (0,))
+    render("smoke", root, tmp_path / "tables", curves=False)
+    board = (tmp_path / "tables" / "smoke" / "leaderboard_toy.md").read_text()
+    assert f"| {other} |" in board and "set apart as" in board
