@@ -188,7 +188,8 @@ def deadline_gate(runs: Sequence[RunSpec], results_root: Path, deadline: float,
     `deadline`: seconds since the epoch. A run is held back when now plus the median wall time
     of its method's finished runs in `runs` (`median_wall_times`, those made on this CPU where
     there are some; asked again at each start, so a run finished meanwhile counts) is past it. A
-    method with no finished run has nothing to go by and starts. A run resuming from a
+    method with no finished run yet goes by the median of the other methods of its suite and
+    profile; with none at all there is nothing to go by and it starts. A run resuming from a
     checkpoint counts whole: an overestimate, never an overrun.
     """
     from benchmark.provenance import hardware
@@ -197,14 +198,19 @@ def deadline_gate(runs: Sequence[RunSpec], results_root: Path, deadline: float,
 
     def admit(spec: RunSpec) -> str | None:
         done = [r for r in runs if is_done(r, results_root)]
-        median = median_wall_times(done, results_root, cpu_id=cpu_id).get(
-            (spec.profile, spec.suite, spec.method))
+        medians = median_wall_times(done, results_root, cpu_id=cpu_id)
+        median = medians.get((spec.profile, spec.suite, spec.method))
+        whose = "its method's finished runs"
+        if median is None:  # no run of its own yet: the suite's others are the best evidence
+            others = [v for (p, s, _), v in medians.items()
+                      if (p, s) == (spec.profile, spec.suite)]
+            median = statistics.median(others) if others else None
+            whose = "the finished runs of the other methods of its suite"
         now = clock()
         if median is not None and now + median > deadline:
             end = time.strftime("%H:%M", time.gmtime(deadline))
-            return (f"its method's runs take {median / 60:.0f} min (median of its finished "
-                    f"runs) and the deadline {end} UTC is {max(0, deadline - now) / 60:.0f} "
-                    "min away")
+            return (f"it would take {median / 60:.0f} min (median of {whose}) and the "
+                    f"deadline {end} UTC is {max(0, deadline - now) / 60:.0f} min away")
         return None
 
     return admit

@@ -134,8 +134,11 @@ def test_a_deadline_starts_only_runs_whose_methods_median_ends_before_it(tmp_pat
     written = execute(later, results_root=results, work_root=tmp_path / "w",
                       show_progress=False, admit=gate)
     assert [p.parts[-2] for p in written] == [ran]
-    assert f"smoke/toy/{held}/seed1: not started: its method's runs take" in capsys.readouterr().err
-    # a method with no finished run has nothing to go by and starts
+    assert f"smoke/toy/{held}/seed1: not started: it would take" in capsys.readouterr().err
+    # a method with no run of its own goes by its suite's others; with none at all it starts
+    other = plan("smoke", ["toy"], ["sleepy_method:make"], seeds=[1])
+    assert "the other methods of its suite" in deadline_gate(
+        runs, results, deadline=now + 100, clock=lambda: now)(other[0])
     assert deadline_gate(later, tmp_path / "empty", deadline=now, clock=lambda: now)(later[0]) \
         is None
     start = __import__("datetime").datetime(2026, 12, 25, 9, 0, tzinfo=__import__("datetime").UTC)
