@@ -185,9 +185,10 @@ class CriticEnsemble(nn.Module):
         h = h.view(e, n_states * k, -1)
         for w, b in zip(ws[1:-1], bs[1:-1], strict=True):  # the FLOPs: (E, B K, H) @ (E, H, H)
             h = F.relu(torch.baddbmm(b.to(dt), h.to(dt), w.to(dt)), inplace=True)
-        if dt == torch.float32:
-            return torch.baddbmm(bs[-1], h, ws[-1]).view(e, n_states, k)
-        # Low-precision products, float32 sum: Q-values keep float32 resolution.
+        # The H -> 1 layer as a product and a sum, not a batched matmul: bmm with one output
+        # column runs at ~1 GFLOP/s on CPU (forward and weight gradient), this ~3x faster
+        # (bench/bench_cql.py); in bfloat16, low-precision products and a float32 sum, so
+        # Q-values keep float32 resolution.
         q = (h * ws[-1].transpose(1, 2).to(dt)).sum(-1, dtype=torch.float32)
         return (q + bs[-1][..., 0]).view(e, n_states, k)
 
