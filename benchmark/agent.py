@@ -28,6 +28,7 @@ method"). A name belongs to one factory: a second factory under a registered nam
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import importlib
 import importlib.metadata
@@ -261,15 +262,22 @@ def method(
 def methods() -> dict[str, str]:
     """Every installed method (entry points of `ENTRY_POINTS`): name -> ``"module:attribute"``.
 
-    Nothing is imported. Two packages registering one name is an error naming both.
+    Nothing is imported. Two packages registering one name is an error naming both. The scan
+    (~34 ms: every distribution's metadata) is done once per import path (`sys.path`), not once
+    per call: the tables and `benchmark.results.check` ask for every cell and every file.
     """
+    return dict(_scan_methods(tuple(sys.path)))
+
+
+@functools.lru_cache(maxsize=4)
+def _scan_methods(path: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
     found: dict[str, str] = {}
     for ep in importlib.metadata.entry_points(group=ENTRY_POINTS):
         if ep.name in found and found[ep.name] != ep.value:
             raise ValueError(f"method name {ep.name!r} is registered twice: {found[ep.name]} "
                              f"and {ep.value}")
         found[ep.name] = ep.value
-    return dict(sorted(found.items()))
+    return tuple(sorted(found.items()))
 
 
 def load_method(target: str) -> Method:
