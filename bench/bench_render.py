@@ -17,7 +17,8 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from benchmark.envs.multimodal import AGENT_STEPS, MultimodalEnv  # noqa: E402
+from benchmark.envs.multimodal import AGENT_STEPS  # noqa: E402
+from benchmark.envs.multimodal.env import MultimodalEnv  # noqa: E402
 
 
 def agent_steps_per_second(images: bool, steps: int) -> tuple[float, float]:
