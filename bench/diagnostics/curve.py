@@ -41,7 +41,8 @@ from cql_report import DATA_DIR  # this folder is on sys.path when a script here
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from benchmark.agent import config_hash  # noqa: E402
+from benchmark import numerics  # noqa: E402
+from benchmark.agent import config_hash, config_to_dict  # noqa: E402
 from benchmark.evaluate import evaluate_protocol  # noqa: E402
 from benchmark.processes import keep_freed_memory  # noqa: E402
 from benchmark.provenance import code_version, hardware  # noqa: E402
@@ -98,8 +99,10 @@ def main() -> None:
         if step == 0:
             log.write(json.dumps({"event": "start", "run": spec.key, "steps": args.steps,
                                   "eval_every": args.eval_every, "code": code_version(),
-                                  "cpu": hardware().get("cpu"), "threads": args.threads,
-                                  **hashes, "overrides": overrides}) + "\n")
+                                  "cpu": hardware().get("cpu"), "hardware": hardware(),
+                                  "numerics": numerics.of_run(config_to_dict(s.config)),
+                                  "threads": args.threads, **hashes,
+                                  "overrides": overrides}) + "\n")
         while step < args.steps:
             t0, sums = time.perf_counter(), {}
             n = min(args.eval_every, args.steps - step)
