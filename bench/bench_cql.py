@@ -41,7 +41,7 @@ from torch import nn
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from anywhere without install
 
 from baselines.learners.cql import CQL, Config, tanh_gaussian_sample  # noqa: E402
-from benchmark.provenance import has_fast_bf16  # noqa: E402
+from benchmark.provenance import hardware  # noqa: E402
 
 LOG_HALF = math.log(0.5)
 
@@ -262,7 +262,7 @@ def machine(device: str) -> dict[str, object]:
     info = {
         "cpu": cpu, "cpu_count": os.cpu_count(), "threads": torch.get_num_threads(),
         "avx512_bf16": "avx512_bf16" in flags, "amx_bf16": "amx_bf16" in flags,
-        "auto_dtype": "bfloat16" if has_fast_bf16(device) else "float32",
+        "cpu_id": hardware()["cpu_id"],
         "torch": torch.__version__, "device": device,
         "python": platform.python_version(), "ld_preload": os.environ.get("LD_PRELOAD", ""),
         "load_avg": os.getloadavg() if hasattr(os, "getloadavg") else None,
@@ -292,8 +292,7 @@ def build(name: str, cfg: Config, ds: int, da: int, device: str):
     if name == "reference":
         torch.manual_seed(0)
         return ReferenceCQL(ds, da, cfg, device).update
-    dtype = ("bfloat16" if name.endswith("bf16") else "auto" if name.endswith("auto")
-             else "float32")
+    dtype = "bfloat16" if name.endswith("bf16") else "float32"
     vcfg = replace(cfg, compile=name.startswith("compiled"), critic_matmul_dtype=dtype)
     return CQL(ds, da, vcfg, seed=0, device=device).update
 
@@ -349,7 +348,7 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=3, help="rounds over all variants")
     p.add_argument("--seconds", type=float, default=5.0, help="per variant and round")
     p.add_argument("--variants",
-                   default="reference,eager,compiled,eager-bf16,compiled-bf16,eager-auto")
+                   default="reference,eager,compiled,eager-bf16,compiled-bf16")
     p.add_argument("--out", default="runs/bench/cql.json")
     args = p.parse_args()
     if args.threads:
@@ -429,9 +428,9 @@ def _print_table(out: dict) -> None:
     m, g, fl = out["machine"], out["gemm_gflops"], out["flops_per_update"]
     alloc = "tcmalloc" if "tcmalloc" in m["ld_preload"] else "glibc malloc"
     console = Console(width=120)
-    console.print(f"[bold]CQL update[/bold]  cpu {m['cpu']} x{m['cpu_count']} "
-                  f"(avx512_bf16 {m['avx512_bf16']}, amx {m['amx_bf16']}: auto = "
-                  f"{m['auto_dtype']}), {m['threads']} threads, torch {m['torch']}, "
+    console.print(f"[bold]CQL update[/bold]  cpu {m['cpu']} ({m.get('cpu_id', '?')}) "
+                  f"x{m['cpu_count']} (avx512_bf16 {m['avx512_bf16']}, amx {m['amx_bf16']}), "
+                  f"{m['threads']} threads, torch {m['torch']}, "
                   f"device {m.get('gpu', m['device'])}, {alloc}, "
                   f"load {m['load_avg'][0]:.1f} -> {m['load_avg_end'][0]:.1f}")
     console.print(f"GEMM GFLOP/s: fp32 4096^3 {g['fp32_4096']:.0f}, fp32 CQL shape "

@@ -98,31 +98,6 @@ def package_versions() -> dict[str, str]:
 
 
 @functools.cache
-def cpu_flags() -> frozenset[str]:
-    """The CPU's feature flags (``/proc/cpuinfo``; empty where it cannot be read)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("flags"):
-                return frozenset(line.split(":", 1)[1].split())
-    except OSError:
-        pass
-    return frozenset()
-
-
-def has_fast_bf16(device: str = "cpu") -> bool:
-    """Whether bfloat16 matmuls run in hardware here (CUDA with bf16, or AVX512-BF16 / AMX).
-
-    Measured (`make bench`): on a CPU without them (Skylake-SP) the emulated bfloat16 CQL update
-    ran 2.6x slower than float32; with them 2x (AVX512-BF16) and more (AMX) faster.
-    """
-    import torch
-
-    if str(device).startswith("cuda"):
-        return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
-    return bool(cpu_flags() & {"avx512_bf16", "amx_bf16"})
-
-
-@functools.cache
 def check_device(device: str) -> None:
     """Refuse a torch device this machine cannot train on, saying why.
 

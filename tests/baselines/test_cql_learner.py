@@ -212,11 +212,12 @@ def test_observation_space_goes_through_the_encoder():
 
 
 def test_the_matmul_dtype_is_the_configs_never_the_machines(monkeypatch):
-    from benchmark import provenance
+    from benchmark import numerics
 
     # The hardware's bf16 support must not change what a config trains with (issue 44).
-    for flags in ({"avx512f"}, {"avx512f", "avx512_bf16"}, {"amx_bf16"}):
-        monkeypatch.setattr(provenance, "cpu_flags", lambda f=flags: frozenset(f))
+    for flags in ("avx512f", "avx512f avx512_bf16", "amx_bf16"):
+        ident = {**numerics.cpu_identity(), "flags": flags}
+        monkeypatch.setattr(numerics, "cpu_identity", lambda i=ident: i)
         for name, want in (("float32", torch.float32), ("bfloat16", torch.bfloat16)):
             learner = CQL(6, 2, Config(hidden_dims=(16,), num_samples=2,
                                        critic_matmul_dtype=name))
