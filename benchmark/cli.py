@@ -21,7 +21,7 @@ from rich.progress import (
 from rich.table import Table
 
 from benchmark.errors import RewardlessError
-from benchmark.regression import app as regression_app
+from benchmark.regression_cli import app as regression_app
 
 app = typer.Typer(help="Rewardless: reproducible offline RL without rewards.", no_args_is_help=True)
 datasets_app = typer.Typer(

@@ -37,17 +37,14 @@ from __future__ import annotations
 
 import datetime as dt
 import json
-import shlex
 import statistics
-import subprocess
 import tempfile
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
-import typer
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from benchmark import paths
@@ -334,7 +331,8 @@ class Failure:
                 f"expected {self.expected:<22} got {self.got}")
 
 
-def _fmt(x: float) -> str:
+def fmt(x: float) -> str:
+    """A band edge or a value as the check prints it."""
     return f"{x:.4g}"
 
 
@@ -370,20 +368,21 @@ def compare(bands: BandFile, measured: dict[str, dict[int, Metrics]],
                 checked += 1
                 b, got = mb.metrics.get(metric), metrics.get(metric)
                 if b is None:
-                    failures.append(Failure(name, seed, metric, "a band", f"{_value(got)} "
+                    failures.append(Failure(name, seed, metric, "a band", f"{value_text(got)} "
                                             "(a metric without a band)"))
                     continue
-                expected = f"[{_fmt(b.lo)}, {_fmt(b.hi)}]"
+                expected = f"[{fmt(b.lo)}, {fmt(b.hi)}]"
                 if metric not in metrics:
                     failures.append(Failure(name, seed, metric, expected,
                                             "nothing: the run no longer reports it"))
                 elif got is None or not b.contains(got):
-                    failures.append(Failure(name, seed, metric, expected, _value(got)))
+                    failures.append(Failure(name, seed, metric, expected, value_text(got)))
     return failures, checked
 
 
-def _value(x: float | None) -> str:
-    return "non-finite" if x is None else _fmt(x)
+def value_text(x: float | None) -> str:
+    """`fmt`, or "non-finite" for a value that was not finite (recorded as None)."""
+    return "non-finite" if x is None else fmt(x)
 
 
 def diff_bands(old: BandFile | None, new: BandFile) -> list[str]:
@@ -405,8 +404,8 @@ def diff_bands(old: BandFile | None, new: BandFile) -> list[str]:
             if x is None or y is None:
                 lines.append(f"{name} {metric}: {'added' if x is None else 'removed'}")
             elif (x.lo, x.hi) != (y.lo, y.hi):
-                lines.append(f"{name} {metric}: [{_fmt(x.lo)}, {_fmt(x.hi)}] -> "
-                             f"[{_fmt(y.lo)}, {_fmt(y.hi)}]")
+                lines.append(f"{name} {metric}: [{fmt(x.lo)}, {fmt(x.hi)}] -> "
+                             f"[{fmt(y.lo)}, {fmt(y.hi)}]")
     return lines
 
 
@@ -610,123 +609,3 @@ def update(bands_path: Path, seeds: Sequence[int], methods: Sequence[str] | None
         methods=dict(sorted(kept.items())))
     write_bands(bands_path, new)
     return new, diff_bands(old, new)
-
-
-# ------------------------------------------------------------------------------------- CLI
-
-app = typer.Typer(help="Regression check of the reference baselines (toy suite, ci profile).",
-                  no_args_is_help=True)
-
-BandsOption = Annotated[Path | None, typer.Option(
-    "--bands", help=f"Band file; default: the checkout's {BANDS_FILE}.")]
-MethodsOption = Annotated[str | None, typer.Option(
-    "--methods", help="Comma-separated methods; default: every reference baseline.")]
-WorkersOption = Annotated[int, typer.Option(help="Parallel runs (the runner's worker pool).")]
-
-
-def _methods(text: str | None) -> list[str] | None:
-    return [m.strip() for m in text.split(",") if m.strip()] if text else None
-
-
-def _provenance(bands: BandFile, path: Path) -> str:
-    hw = bands.hardware
-    text = (f"made at code {bands.code_version} on {hw.get('cpu', '?')} ({hw.get('cores', '?')} "
-            f"cores), {bands.made_at}, by `{bands.command}`")
-    change = last_change(path)
-    return text + (f"; last committed in {change}" if change else "")
-
-
-def last_change(path: Path) -> str | None:
-    """``<commit> <date> <subject>`` of the last commit that changed `path`, if git knows it."""
-    try:
-        out = subprocess.run(["git", "log", "-1", "--format=%h %cs %s", "--", Path(path).name],
-                             cwd=Path(path).parent, capture_output=True, text=True, timeout=10)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip() or None if out.returncode == 0 else None
-
-
-@app.command("check")
-def check_command(
-    seeds: Annotated[str, typer.Option(help="Seeds to run, e.g. 0,1 or 0-4.")] = ",".join(
-        map(str, CHECK_SEEDS)),
-    methods: MethodsOption = None,
-    workers: WorkersOption = 2,
-    bands: BandsOption = None,
-    results: Annotated[Path | None, typer.Option(
-        help="Keep the runs' result files here (default: a temporary folder).")] = None,
-    json_out: Annotated[Path | None, typer.Option(
-        "--json", help="Also write the report as JSON to this file.")] = None,
-    verbose: Annotated[bool, typer.Option("--verbose", help="List every value checked.")] = False,
-) -> None:
-    """Retrain the baselines at the ci profile and compare them with the committed bands.
-
-    Exit status 0: every value in its band; 1: some are not (one line each: method, seed,
-    metric, expected band, got); 2: the band file or an argument is unusable.
-    """
-    path = bands or default_bands_file()
-    file = read_bands(path)
-    seed_list = parse_seeds(seeds)
-    typer.echo(f"regression check: {SUITE}/{PROFILE}, seeds {','.join(map(str, seed_list))}, "
-               f"bands {path}\n  ({_provenance(file, path)})")
-    report = check(path, _methods(methods), seed_list, workers, results)
-    if json_out is not None:
-        write_atomic(json_out, json.dumps(report.to_dict(), indent=1) + "\n")
-    failed = {f.method for f in report.failures}
-    if verbose:
-        _print_values(file, report)
-    for name in report.methods:
-        if name not in failed:
-            n = len(file.methods[name].metrics) if name in file.methods else 0
-            typer.echo(f"ok    {name:<17} {n} metrics x {len(seed_list)} seeds in their bands")
-    if report.failures:
-        typer.echo(f"\n      {'method':<17} {'seed':>4}  {'metric':<28} expected band / got")
-        for f in report.failures:
-            typer.echo(f"FAIL  {f}")
-        typer.echo(f"\nregression check FAILED: {len(report.failures)} failure(s) in "
-                   f"{', '.join(sorted(failed))} ({report.checked} values checked, runs "
-                   f"{report.wall_time_s:.0f} s). {UPDATE_HINT}")
-        raise typer.Exit(1)
-    typer.echo(f"regression check passed: {report.checked} values of {len(report.methods)} "
-               f"methods in their bands (runs {report.wall_time_s:.0f} s)")
-
-
-def _print_values(file: BandFile, report: CheckReport) -> None:
-    """Every band of the checked methods and what each seed gave (``--verbose``)."""
-    for name in report.methods:
-        mb = file.methods.get(name)
-        runs = report.measured.get(name, {})
-        for metric, b in sorted(mb.metrics.items()) if mb else []:
-            got = "  ".join(f"seed {s}: {_value(r.get(metric))}" for s, r in sorted(runs.items()))
-            typer.echo(f"      {name:<17} {metric:<28} [{_fmt(b.lo)}, {_fmt(b.hi)}]  {got}")
-
-
-@app.command("update")
-def update_command(
-    seeds: Annotated[str, typer.Option(help="Seeds to make the bands from, e.g. 0-4.")],
-    methods: MethodsOption = None,
-    workers: WorkersOption = 2,
-    bands: BandsOption = None,
-) -> None:
-    """Remake the bands from fresh runs, print them and what moved, and rewrite the band file.
-
-    Commit the file with a message that says why the bands moved: they never move silently.
-    """
-    path = bands or default_bands_file()
-    args = ["--seeds", seeds, *(["--methods", methods] if methods else []),
-            "--workers", str(workers), *(["--bands", str(bands)] if bands else [])]
-    command = "rewardless regression update " + shlex.join(args)
-    try:
-        new, diff = update(path, parse_seeds(seeds), _methods(methods), workers, command)
-    except RunsFailed as err:
-        typer.echo(str(err), err=True)
-        raise typer.Exit(1) from None
-    for name, mb in new.methods.items():
-        for metric, b in sorted(mb.metrics.items()):
-            values = " ".join(_fmt(v) for v in b.values.values())
-            typer.echo(f"{name:<17} {metric:<28} [{_fmt(b.lo)}, {_fmt(b.hi)}]  seeds: {values}")
-    typer.echo("\nchanges:" if diff else "\nno band moved")
-    for line in diff:
-        typer.echo(f"  {line}")
-    typer.echo(f"\nwrote {path} (runs {new.wall_time_s:.0f} s). Commit it with a message that "
-               "says why the bands moved.")

@@ -98,9 +98,9 @@ def parse_deadline(text: str, now: dt.datetime | None = None) -> float:
 def run(
     profile: Profile = DEFAULT_PROFILE,
     suite: Annotated[
-        list[str] | None, typer.Option(help="Suite(s), comma-separated: "
-                                     f"{', '.join(sorted(protocol_mod.suites()))}; "
-                                     "default: the paper suites.")] = None,
+        list[str] | None, typer.Option(help="Suite(s), comma-separated, e.g. doordrawer,"
+                                     "multimodal (an unknown one is named with the known "
+                                     "ones); default: the paper suites.")] = None,
     methods: Annotated[list[str] | None, typer.Option(
         help="Registry names or module:factory, comma-separated; default: the tables'.")] = None,
     seeds: Annotated[list[str] | None, typer.Option(

@@ -16,10 +16,16 @@ from collections import defaultdict
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from benchmark import protocol as protocol_mod
-from benchmark.agent import load_method
-from benchmark.results import Problem, check_file, result_path
+
+if TYPE_CHECKING:
+    from benchmark.results import Problem
+
+# `benchmark.agent` (numpy, the registry) and `benchmark.results` (pydantic, the domains) are
+# imported where a function needs them: this module is on the command line's start-up path
+# (`benchmark.runner` -> ``rewardless --help``), which must not pay for them.
 
 
 @dataclass(frozen=True, order=True)
@@ -54,11 +60,15 @@ class RunSpec:
 
     def result_path(self, root: Path) -> Path:
         """Path of this run's file under `root`."""
+        from benchmark.results import result_path
+
         return result_path(root, self.profile, self.suite, self.method, self.task, self.seed)
 
 
 def resolve_methods(methods: Iterable[str]) -> list[tuple[str, str]]:
     """(name, ``module:factory``) for registered names and ``module:factory`` strings alike."""
+    from benchmark.agent import load_method
+
     out = []
     for m in methods:
         loaded = load_method(m)
@@ -106,6 +116,8 @@ def share_training(runs: Sequence[RunSpec]) -> list[RunSpec]:
     per-task become their first run, with ``covers`` = their tasks in plan order; every other
     run is kept as it is. Order: where the first of a group stood.
     """
+    from benchmark.agent import load_method
+
     out: list[RunSpec] = []
     lead: dict[tuple[str, str, str, int, str], int] = {}
     agnostic: dict[str, bool] = {}
@@ -130,6 +142,8 @@ def share_training(runs: Sequence[RunSpec]) -> list[RunSpec]:
 
 def is_done(run: RunSpec, results_root: Path) -> bool:
     """A run is done when its result file passes `benchmark.results.check` (valid and current)."""
+    from benchmark.results import check_file
+
     path = run.result_path(results_root)
     return path.exists() and not check_file(path)[1]
 
@@ -145,6 +159,8 @@ def replaced(runs: Sequence[RunSpec], results_root: Path) -> list[tuple[RunSpec,
     Running them replaces a file (moved to the results' history, `benchmark.results.
     move_to_history`), so the command line asks for ``--force`` first.
     """
+    from benchmark.results import check_file
+
     out = []
     for r in runs:
         path = r.result_path(results_root)

@@ -84,3 +84,19 @@ def test_progress_in_a_log_is_one_plain_line_per_file_and_per_run(tmp_path):
                           str(tmp_path / "results")], capture_output=True, text=True,
                          timeout=300, env=env)
     assert ran.returncode == 0 and "runs: done 2" in ran.stderr
+
+
+def test_help_starts_without_the_heavy_modules():
+    """``rewardless --help`` loads no torch, numpy, pydantic models or domains (issue 45)."""
+    code = ("import sys\n"
+            "from benchmark.cli import app\n"
+            "try:\n"
+            "    app(['--help'], standalone_mode=False)\n"
+            "except SystemExit:\n"
+            "    pass\n"
+            "heavy = ('torch', 'numpy', 'pydantic', 'gymnasium', 'mujoco', 'benchmark.envs',\n"
+            "         'benchmark.regression', 'benchmark.results', 'benchmark.agent')\n"
+            "print('loaded:', *(m for m in heavy if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, check=True).stdout.strip().splitlines()
+    assert out[-1] == "loaded:", f"--help imported {out[-1]}"
