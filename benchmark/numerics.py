@@ -131,24 +131,24 @@ def _describe(n: Mapping[str, str]) -> str:
             f"{n.get('float32_matmul_precision')}) on torch {n.get('torch')}, {n.get('isa')}")
 
 
-def auto_choice(checkpoints: Iterable[Mapping[str, Any]]) -> str:
+def auto_choice(checkpoints: Iterable[tuple[int, Mapping[str, Any]]]) -> str:
     """What a retired ``"auto"`` setting ran, from the `AUTO_STAT` of each checkpoint's scalars.
 
-    `checkpoints`: ``{"step", "train"}`` records, in order.
+    `checkpoints`: (step, training scalars) of each checkpoint, in order.
 
     Raises:
         NumericsError: The scalar is missing (unknown setting) or changed between checkpoints
             (the run resumed on another machine: two settings in one run).
     """
     seen: dict[str, int] = {}
-    for c in checkpoints:
-        value = c["train"].get(AUTO_STAT)
+    for step, train in checkpoints:
+        value = train.get(AUTO_STAT)
         if value is None:
             raise NumericsError(f"config says {DTYPE_FIELD} = 'auto' but the checkpoint at "
-                                f"step {c['step']} does not record what it chose ({AUTO_STAT})")
-        seen.setdefault("bfloat16" if value >= 0.5 else "float32", c["step"])
+                                f"step {step} does not record what it chose ({AUTO_STAT})")
+        seen.setdefault("bfloat16" if value >= 0.5 else "float32", step)
         if 0.0 < value < 1.0:
-            raise NumericsError(f"{AUTO_STAT} = {value:g} at step {c['step']}: float32 and "
+            raise NumericsError(f"{AUTO_STAT} = {value:g} at step {step}: float32 and "
                                 "bfloat16 updates in one checkpoint")
     if len(seen) > 1:
         (a, sa), (b, sb) = sorted(seen.items(), key=lambda kv: kv[1])
@@ -161,12 +161,13 @@ def auto_choice(checkpoints: Iterable[Mapping[str, Any]]) -> str:
 
 
 def effective_config(config: Mapping[str, Any],
-                     checkpoints: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
+                     checkpoints: Iterable[tuple[int, Mapping[str, Any]]]) -> dict[str, Any]:
     """`config` with each retired ``"auto"`` dtype replaced by what the run's records show it ran.
 
-    A config without "auto" comes back as it is (a copy). Raises `NumericsError` (`auto_choice`).
+    `checkpoints`: as `auto_choice` takes them, read only where the config says "auto" (a
+    generator costs nothing for the others). A config without "auto" comes back as it is (a
+    copy). Raises `NumericsError` (`auto_choice`).
     """
-    checkpoints = list(checkpoints)
     choice: list[str] = []
 
     def walk(d: Mapping[str, Any]) -> dict[str, Any]:
@@ -194,7 +195,7 @@ def label(result: Any) -> str:
     if result.numerics is not None:
         return result.numerics["matmul_dtype"]
     try:
-        config = effective_config(result.config, [c.model_dump() for c in result.checkpoints])
+        config = effective_config(result.config, ((c.step, c.train) for c in result.checkpoints))
     except NumericsError:
         return "mixed"
     return "+".join(matmul_dtypes(config)) or "float32"

@@ -360,7 +360,7 @@ def check(result: RunResult, path: Path | None = None) -> list[Problem]:
         now = hash_config_dict(config_to_dict(run_config(method, r.suite, r.profile)))
         try:  # a retired "auto" dtype counts as what the run's records show it ran
             made = hash_config_dict(numerics.effective_config(
-                r.config, [c.model_dump() for c in r.checkpoints]))
+                r.config, ((c.step, c.train) for c in r.checkpoints)))
         except numerics.NumericsError as err:
             problems.append(Problem("stale", str(err)))
         else:
