@@ -172,13 +172,22 @@ def run(
                 threads=threads, device=device, admit=admit)
     except RunFailures as err:
         failed = err
+    from benchmark.runner.plan import is_done
+
+    held = 0
     for r in todo:  # where each result went, and what it scored
         path = r.result_path(results)
+        if not is_done(r, results):  # not started (--deadline) or failed: its old file, if any,
+            held += 1                # is not this command's result
+            continue
         if path.exists():
             result = load_result(path)
             tasks = result.protocol["tasks"] if result.task is None else [result.task]
             scores = ", ".join(f"{t} {task_score(result, t):.2f}" for t in tasks)
             typer.echo(f"{r.key}: {scores} -> {path}")
+    if held and deadline is not None:
+        typer.echo(f"{held} run(s) not done: held back by the deadline or failed (named above)",
+                   err=True)
     if failed is not None:
         typer.echo(str(failed), err=True)
         raise typer.Exit(1)
