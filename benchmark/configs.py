@@ -40,6 +40,17 @@ def to_dict(config: Any) -> dict[str, Any]:
     return json.loads(json.dumps(dataclasses.asdict(config), default=list))
 
 
+def values_of(config: Mapping[str, Any], field: str) -> list[Any]:
+    """The value of every `field` in a config dict, at any depth (nested configs), in order."""
+    found: list[Any] = []
+    for key, value in config.items():
+        if isinstance(value, Mapping):
+            found += values_of(value, field)
+        elif key == field:
+            found.append(value)
+    return found
+
+
 def build(cls: type, *layers: tuple[Mapping[str, Any], str]) -> Any:
     """Config `cls`: its defaults, then each layer of overrides merged in, keys and types checked.
 

@@ -21,6 +21,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from benchmark.configs import values_of
 from benchmark.errors import RewardlessError
 
 #: The config field that chooses the critics' matmul dtype (any depth of a method's config).
@@ -72,24 +73,21 @@ def isa() -> str:
 
 def matmul_dtypes(config: Mapping[str, Any]) -> list[str]:
     """The values of every `DTYPE_FIELD` in a config dict (any depth), sorted; [] when none."""
-    found: set[str] = set()
+    return sorted({str(v) for v in values_of(config, DTYPE_FIELD)})
 
-    def walk(d: Mapping[str, Any]) -> None:
-        for key, value in d.items():
-            if isinstance(value, Mapping):
-                walk(value)
-            elif key == DTYPE_FIELD:
-                found.add(str(value))
 
-    walk(config)
-    return sorted(found)
+def dtype_of(config: Mapping[str, Any]) -> str:
+    """The config's dtype setting(s) joined by ``+``.
+
+    ``float32`` for a method without one: its torch code runs in the default float32.
+    """
+    return "+".join(matmul_dtypes(config)) or "float32"
 
 
 def of_run(config: Mapping[str, Any], device: str = "cpu") -> dict[str, str]:
     """The numerics a run of `config` trains with here: what its result and checkpoints record.
 
-    ``matmul_dtype``: the config's dtype setting(s) joined by ``+`` (``float32`` for a method
-    without one: its torch code runs in the default float32); ``float32_matmul_precision``:
+    ``matmul_dtype``: `dtype_of` the config; ``float32_matmul_precision``:
     torch's (``highest`` unless a method changed it); ``torch``;
     ``isa``: this CPU's kernel flags, or the CUDA device's name.
     """
@@ -99,7 +97,7 @@ def of_run(config: Mapping[str, Any], device: str = "cpu") -> dict[str, str]:
     if str(device).startswith("cuda"):
         where = f"cuda {torch.cuda.get_device_name(torch.device(device))}"
     return {
-        "matmul_dtype": "+".join(matmul_dtypes(config)) or "float32",
+        "matmul_dtype": dtype_of(config),
         "float32_matmul_precision": torch.get_float32_matmul_precision(),
         "torch": str(torch.__version__),
         "isa": where,
@@ -198,4 +196,4 @@ def label(result: Any) -> str:
         config = effective_config(result.config, ((c.step, c.train) for c in result.checkpoints))
     except NumericsError:
         return "mixed"
-    return "+".join(matmul_dtypes(config)) or "float32"
+    return dtype_of(config)

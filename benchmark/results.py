@@ -342,7 +342,7 @@ def check(result: RunResult, path: Path | None = None) -> list[Problem]:
             problems.append(Problem("dataset", f"dataset {d.id!r}: content id {d.sha256!r} is "
                                                "not a sha256"))
     if r.numerics is not None:
-        dtype = "+".join(numerics.matmul_dtypes(r.config)) or "float32"
+        dtype = numerics.dtype_of(r.config)
         if r.numerics.get("matmul_dtype") != dtype:
             problems.append(Problem("numerics", f"records matmul dtype "
                                                 f"{r.numerics.get('matmul_dtype')!r}, its config "
@@ -359,8 +359,9 @@ def check(result: RunResult, path: Path | None = None) -> list[Problem]:
     if method is not None:
         now = hash_config_dict(config_to_dict(run_config(method, r.suite, r.profile)))
         try:  # a retired "auto" dtype counts as what the run's records show it ran
-            made = hash_config_dict(numerics.effective_config(
-                r.config, ((c.step, c.train) for c in r.checkpoints)))
+            made = r.config_hash if "auto" not in numerics.matmul_dtypes(r.config) else (
+                hash_config_dict(numerics.effective_config(
+                    r.config, ((c.step, c.train) for c in r.checkpoints))))
         except numerics.NumericsError as err:
             problems.append(Problem("stale", str(err)))
         else:

@@ -21,6 +21,7 @@ import numpy as np
 from benchmark import paths, stats
 from benchmark import protocol as protocol_mod
 from benchmark.agent import load_method, methods
+from benchmark.configs import values_of
 from benchmark.numerics import label as numerics_label
 from benchmark.results import RESULTS_ROOT
 from benchmark.tables.findings import FINDINGS, Comparison, Finding, compare, compare_level
@@ -221,7 +222,7 @@ def setting(suite: str, profile: str, method_names: list[str]) -> str:
 
     def describe(p: protocol_mod.Protocol) -> str:
         sizes = sorted({"x".join(map(str, dims)) for m in method_names if m in installed
-                        for dims in _hidden_dims(configs_dict(m, suite, p.profile))})
+                        for dims in values_of(_config_dict(m, suite, p.profile), "hidden_dims")})
         obs = "image observations" if p.images else "state observations"
         return (f"{obs}, {p.train_steps:,} updates"
                 + (f", networks {' / '.join(sizes)}" if sizes else ""))
@@ -235,22 +236,11 @@ def setting(suite: str, profile: str, method_names: list[str]) -> str:
     return text + "."
 
 
-def configs_dict(method: str, suite: str, profile: str) -> dict:
+def _config_dict(method: str, suite: str, profile: str) -> dict:
     """The config `method` trains with on `suite` at `profile`, as a dict."""
     from benchmark.agent import config_to_dict, run_config
 
     return config_to_dict(run_config(load_method(method), suite, profile))
-
-
-def _hidden_dims(config: dict) -> list[tuple[int, ...]]:
-    """Every ``hidden_dims`` of a config dict, at any depth (critics, actor, classifier)."""
-    found = []
-    for key, value in config.items():
-        if isinstance(value, dict):
-            found += _hidden_dims(value)
-        elif key == "hidden_dims" and isinstance(value, list | tuple):
-            found.append(tuple(value))
-    return found
 
 
 def provenance(coll: Collection, pairs: list[tuple[str, str]]) -> str:
