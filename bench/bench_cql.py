@@ -349,6 +349,8 @@ def main() -> None:
     p.add_argument("--seconds", type=float, default=5.0, help="per variant and round")
     p.add_argument("--variants",
                    default="reference,eager,compiled,eager-bf16,compiled-bf16")
+    p.add_argument("--gemm-size", type=int, default=4096, help="the square SGEMM of the roofline")
+    p.add_argument("--gemm-seconds", type=float, default=1.0, help="per GEMM shape timed")
     p.add_argument("--out", default="runs/bench/cql.json")
     args = p.parse_args()
     if args.threads:
@@ -361,12 +363,13 @@ def main() -> None:
     info = machine(dev)
 
     h, rows = cfg.hidden_dims[0], b * (1 + 3 * cfg.num_samples)
+    n_sq, gs = args.gemm_size, args.gemm_seconds
     gemm = {
-        "fp32_4096": gemm_gflops(dev, torch.float32, (4096, 4096, 4096)),
-        "fp32_cql_shape": gemm_gflops(dev, torch.float32, (rows, h, h)),
-        "bf16_cql_shape": gemm_gflops(dev, torch.bfloat16, (rows, h, h)),
+        f"fp32_{n_sq}": gemm_gflops(dev, torch.float32, (n_sq, n_sq, n_sq), gs),
+        "fp32_cql_shape": gemm_gflops(dev, torch.float32, (rows, h, h), gs),
+        "bf16_cql_shape": gemm_gflops(dev, torch.bfloat16, (rows, h, h), gs),
     }
-    sgemm = max(gemm["fp32_4096"], gemm["fp32_cql_shape"])
+    sgemm = max(gemm[f"fp32_{n_sq}"], gemm["fp32_cql_shape"])
     n, e = cfg.num_samples, cfg.num_critics
     flops = {"reference": cql_flops(b, ds, da, cfg.hidden_dims, n, e, fused=False),
              "fused": cql_flops(b, ds, da, cfg.hidden_dims, n, e, fused=True)}
@@ -433,7 +436,8 @@ def _print_table(out: dict) -> None:
                   f"{m['threads']} threads, torch {m['torch']}, "
                   f"device {m.get('gpu', m['device'])}, {alloc}, "
                   f"load {m['load_avg'][0]:.1f} -> {m['load_avg_end'][0]:.1f}")
-    console.print(f"GEMM GFLOP/s: fp32 4096^3 {g['fp32_4096']:.0f}, fp32 CQL shape "
+    square = next(k for k in g if k.startswith("fp32_") and k != "fp32_cql_shape")
+    console.print(f"GEMM GFLOP/s: fp32 {square[5:]}^3 {g[square]:.0f}, fp32 CQL shape "
                   f"{g['fp32_cql_shape']:.0f}, bf16 CQL shape {g['bf16_cql_shape']:.0f}. "
                   f"GFLOP/update: reference {fl['reference'] / 1e9:.1f}, fused "
                   f"{fl['fused'] / 1e9:.1f}. fp32 roofline "

@@ -7,7 +7,8 @@ VICE) happens at construction, ACL's representation pretraining before the first
 are reported separately (``--methods acl``: not in the default family, its paper pretraining is
 200k steps).
 
-    python bench/bench_data_sharing.py [--steps 20] [--methods uds,cuds]
+    python bench/bench_data_sharing.py [--steps 20] [--methods uds,cuds] [--profile cpu]
+        [--data-profile smoke]
 """
 
 import argparse
@@ -45,9 +46,11 @@ def main() -> None:
     ap.add_argument("--methods", default=FAMILY)
     ap.add_argument("--profile", default="paper",
                     help="whose method configs: paper defaults, or a profile's overrides")
+    ap.add_argument("--data-profile", default="cpu",
+                    help="whose door/drawer data (protocol): cpu (80k), smoke (the tiny set)")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    p = protocol.get("doordrawer", "cpu")
+    p = protocol.get("doordrawer", args.data_profile)
     env = make_env(p)
     cache = {}
     for name in args.methods.split(","):

@@ -1,7 +1,11 @@
 """`make bench`: every throughput benchmark, one after another, results under runs/bench/.
 
 Benchmarks are measurements, not tests: they print numbers with the machine that produced them
-and never fail on a threshold.
+and never fail on a threshold. ``--quick`` runs each for about a second on the tiny datasets
+(`QUICK`, written under ``runs/bench/quick/``): tests/bench/test_bench_scripts.py does, so that no
+script rots unnoticed; its numbers mean nothing.
+
+    python bench/run_all.py [NAME ...] [--quick]
 """
 
 from __future__ import annotations
@@ -36,20 +40,57 @@ BENCHES = [
     ("ant-reacher", ["bench_ant_reacher.py"]),
 ]
 
+#: Arguments that make each benchmark a seconds-long run on data a test machine has (the tiny
+#: sets, the toy suite); ``{out}`` is a folder for its output files. Every name of `BENCHES` has
+#: an entry (the test checks).
+QUICK: dict[str, list[str]] = {
+    "load": ["--dataset", "toy/reach-v1", "--repeats", "1", "--out", "{out}/load.json"],
+    "render": ["--steps", "50", "--rounds", "1", "--out", "{out}/render.json"],
+    "cql": ["--variants", "reference,eager", "--repeats", "1", "--seconds", "0.2", "--batch",
+            "32", "--gemm-size", "256", "--gemm-seconds", "0.1", "--out", "{out}/cql.json"],
+    "cql-cpu": ["--variants", "eager", "--repeats", "1", "--seconds", "0.2", "--batch", "32",
+                "--gemm-size", "256", "--gemm-seconds", "0.1", "--out", "{out}/cql-cpu.json"],
+    "data-sharing": ["--profile", "smoke", "--data-profile", "smoke", "--steps", "1",
+                     "--methods", "no-sharing,uds"],
+    "acl": ["--profile", "smoke", "--data-profile", "smoke", "--steps", "1", "--methods", "acl"],
+    "images": ["--variants", "cql-images,encoder-fwd-bwd", "--batch", "8", "--repeats", "1",
+               "--seconds", "0.2", "--out", "{out}/images.json"],
+    "example-based": ["--variants", "ceborl-small,cql-small", "--batch", "32", "--repeats", "1",
+                      "--seconds", "0.2", "--out", "{out}/example_based.json"],
+    "profile-default": ["--updates", "2", "--batch", "32", "--out", "{out}/profile-default.json"],
+    "profile-keep": ["--updates", "2", "--batch", "32", "--out", "{out}/profile-keep.json"],
+    "ant-reacher": ["--seconds", "2", "--only", "env,updates,ours",
+                    "--out", "{out}/ant_reacher.json"],
+}
+
+
+def command(name: str, quick_out: Path | None = None) -> list[str]:
+    """The argv (after the interpreter) of benchmark `name`; quick if `quick_out` is a folder."""
+    argv = dict(BENCHES)[name]
+    script, args = str(HERE / argv[0]), argv[1:]
+    if quick_out is not None:
+        # The quick run's own output arguments replace the full run's (argparse: the last wins).
+        args = [*args, *(a.replace("{out}", str(quick_out)) for a in QUICK[name])]
+    return [script, *args]
+
 
 def main() -> int:
-    only = set(sys.argv[1:])
+    args = sys.argv[1:]
+    quick = "--quick" in args
+    only = set(args) - {"--quick"}
+    unknown = only - set(dict(BENCHES))
+    if unknown:
+        print(f"[bench] unknown: {', '.join(sorted(unknown))}; known: "
+              f"{', '.join(n for n, _ in BENCHES)}", file=sys.stderr)
+        return 2
+    quick_out = HERE.parent / "runs" / "bench" / "quick" if quick else None
     failed = []
-    for name, argv in BENCHES:
+    for name, _ in BENCHES:
         if only and name not in only:
-            continue
-        script = HERE / argv[0]
-        if not script.is_file():
-            print(f"[bench] {name}: {script.name} not present, skipped")
             continue
         print(f"\n[bench] {name}", flush=True)
         env = dict(os.environ, PYTHONPATH=str(HERE.parent))
-        if subprocess.call([sys.executable, str(script), *argv[1:]], env=env) != 0:
+        if subprocess.call([sys.executable, *command(name, quick_out)], env=env) != 0:
             failed.append(name)
     if failed:
         print(f"[bench] failed: {', '.join(failed)}")
