@@ -1,7 +1,12 @@
-"""Where runs execute: in this process, a local process pool, or Ray; progress via rich.
+"""Where runs execute: each in a fresh local process, or on Ray; progress via rich.
 
-Each worker pins its torch threads (``cores // workers``, at least 1) so parallel runs do not
-oversubscribe the cores; on Ray each task asks for that many CPUs.
+Locally every run gets a process of its own, started for it and ended with it, ``--workers 1``
+included (`benchmark.processes.FreshProcesses`): a method that changes library state, global
+defaults or RNGs cannot change the scores of the runs after it, and a run whose process dies is
+named with its exit code or signal and counted failed while the others go on (issue 47). A
+fresh process costs ~2-3 s of imports, nothing beside a run's minutes. Each pins its torch
+threads (``cores // workers``, at least 1) so parallel runs do not oversubscribe the cores; on
+Ray each task asks for that many CPUs.
 """
 
 from __future__ import annotations
@@ -10,14 +15,13 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, wait
 from pathlib import Path
 from typing import Any
 
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from benchmark import paths
-from benchmark.processes import worker_pool
+from benchmark.processes import FreshProcesses
 from benchmark.results import RESULTS_ROOT
 from benchmark.runner import loop as execute_mod
 from benchmark.runner.plan import RunSpec, pending, share_training
@@ -65,7 +69,8 @@ class _Tracker:
         try:
             out.append(result())
         except Exception as err:  # one failing run must not stop the others
-            failures.append((key, f"{type(err).__name__}: {err}"))
+            text = str(err) if isinstance(err, _RunError) else f"{type(err).__name__}: {err}"
+            failures.append((key, text))
         self.durations.append(time.perf_counter() - started)
         self.done += 1
 
@@ -122,7 +127,7 @@ def execute(
 
     Args:
         runs: The plan (finished runs are skipped).
-        workers: Parallel runs. 1 runs in this process.
+        workers: Parallel runs, each in a fresh process (1 too).
         results_root: Root of result files.
         work_root: Root of resumable checkpoints.
         ray: Run on Ray instead of a local pool.
@@ -142,53 +147,58 @@ def execute(
         return _execute_ray(todo, workers, results_root, work_root, ray_address, show_progress,
                             threads, device, admit)
     threads = threads or threads_per_worker(workers)
-    tracker = _Tracker(len(todo), workers, show_progress)
+    slots = max(1, workers)
+    tracker = _Tracker(len(todo), slots, show_progress)
     queue = _Queue(todo, admit)
     out: list[Path] = []
     failures: list[tuple[str, str]] = []
-    with tracker.progress:
-        if workers <= 1:
-            while (spec := queue.next()) is not None:
-                tracker.running = 1
-                tracker.update()
-                t = time.perf_counter()
-                try:
-                    out.append(execute_mod.run(spec, results_root, work_root, threads, device))
-                except Exception as err:  # one failed run must not stop the others
-                    failures.append((spec.key, f"{type(err).__name__}: {err}"))
-                tracker.durations.append(time.perf_counter() - t)
-                tracker.running, tracker.done = 0, tracker.done + 1
-                tracker.update()
-            _skipped(tracker, queue)
-            if failures:
-                raise RunFailures(failures)
-            return out
-        # spawn, not fork: forking a process that already runs torch threads can deadlock;
-        # the pool's workers stop with it (Ctrl-C, SIGTERM); their checkpoints resume.
-        with worker_pool(workers, initializer=_pin, initargs=(threads,)) as pool:
-            started, keys = {}, {}
-            futures: set = set()
+    started: dict[str, float] = {}
+    with tracker.progress, FreshProcesses(slots, initializer=_pin, initargs=(threads,)) as procs:
 
-            def fill() -> None:
-                while len(futures) < workers and (spec := queue.next()) is not None:
-                    f = pool.submit(execute_mod.run, spec, results_root, work_root, threads,
-                                    device)
-                    started[f], keys[f] = time.perf_counter(), spec.key
-                    futures.add(f)
+        def fill() -> None:  # each run admitted at the moment it would start
+            while procs.free and (spec := queue.next()) is not None:
+                procs.start(spec.key, execute_mod.run, spec, results_root, work_root, threads,
+                            device)
+                started[spec.key] = time.perf_counter()
 
+        fill()
+        while procs.running:
+            tracker.running = procs.running
+            tracker.update()
+            for outcome in procs.wait(timeout=1.0):
+                tracker.finish(outcome.key, started[outcome.key], lambda o=outcome: _value(o),
+                               out, failures)
+                if not outcome.ok:
+                    _report_failure(outcome, work_root)
             fill()
-            while futures:
-                tracker.running = len(futures)
-                tracker.update()
-                finished, futures = wait(futures, timeout=1.0, return_when=FIRST_COMPLETED)
-                for f in finished:
-                    tracker.finish(keys[f], started[f], f.result, out, failures)
-                fill()
-            tracker.running = 0
-            _skipped(tracker, queue)
+        tracker.running = 0
+        _skipped(tracker, queue)
     if failures:
         raise RunFailures(failures)
     return out
+
+
+def _report_failure(outcome: Any, work_root: Path) -> None:
+    """Say that a run failed; its traceback goes to a file under the work root, named."""
+    where = ""
+    if outcome.detail:
+        path = work_root / "failures" / f"{outcome.key.replace('/', '__')}.txt"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(outcome.detail)
+        tmp.replace(path)
+        where = f" (traceback: {path})"
+    print(f"{outcome.key}: failed: {outcome.error}{where}", file=sys.stderr, flush=True)
+
+
+class _RunError(Exception):
+    """A run's failure as its process reported it ("TypeName: message" or how it died)."""
+
+
+def _value(outcome: Any) -> Path:
+    if not outcome.ok:
+        raise _RunError(outcome.error)
+    return outcome.value
 
 
 def _skipped(tracker: _Tracker, queue: _Queue) -> None:
