@@ -269,13 +269,31 @@ def methods() -> dict[str, str]:
     return dict(_scan_methods(tuple(sys.path)))
 
 
-@functools.lru_cache(maxsize=4)
-def _scan_methods(path: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
+#: The distribution whose ``rewardless.methods`` entry points are the reference baselines.
+REFERENCE_DISTRIBUTION = "rewardless"
+
+
+def reference_methods() -> dict[str, str]:
+    """The reference baselines: the methods this suite's own distribution registers.
+
+    An outside package may register methods by entry point too (`methods` lists them); those
+    are installed but not reference baselines, and their results are the researcher's own
+    (`benchmark.paths.own_results_root`).
+    """
+    return dict(_scan_methods(tuple(sys.path), reference=True))
+
+
+@functools.lru_cache(maxsize=8)
+def _scan_methods(path: tuple[str, ...], reference: bool = False
+                  ) -> tuple[tuple[str, str], ...]:
     found: dict[str, str] = {}
     for ep in importlib.metadata.entry_points(group=ENTRY_POINTS):
         if ep.name in found and found[ep.name] != ep.value:
             raise ValueError(f"method name {ep.name!r} is registered twice: {found[ep.name]} "
                              f"and {ep.value}")
+        dist = getattr(ep, "dist", None)
+        if reference and (dist is None or dist.name != REFERENCE_DISTRIBUTION):
+            continue
         found[ep.name] = ep.value
     return tuple(sorted(found.items()))
 

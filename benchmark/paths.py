@@ -3,10 +3,13 @@
 The package runs either from a checkout (a clone, editable install or not) or from an installed
 wheel. In a checkout, the defaults are the repository's own folders, as the README documents; an
 installed package writes under ``./rewardless/`` in the current working directory instead of next
-to itself in ``site-packages``. An argument beats its environment variable, which beats the default:
+to itself in ``site-packages``. An argument beats its environment variable, which beats the
+default. "results" are the reference baselines' (committed in a checkout); "own results" are
+where `rewardless run` puts any other method's by default (a researcher's own, never tracked):
 
     what         variable             in a checkout         installed
     results      $REWARDLESS_RESULTS  leaderboard/results   ./rewardless/results
+    own results  $REWARDLESS_OWN_RESULTS  runs/results      ./rewardless/own-results
     tables       $REWARDLESS_TABLES   leaderboard/tables    ./rewardless/tables
     checkpoints  $REWARDLESS_RUNS     runs/checkpoints      ./rewardless/checkpoints
     submissions  $REWARDLESS_SUBMISSIONS  leaderboard/submissions  ./rewardless/submissions
@@ -33,6 +36,7 @@ DATASETS_PACKAGE = "rewardless_datasets"
 OUTPUT_DIR = "rewardless"
 
 RESULTS_VAR = "REWARDLESS_RESULTS"
+OWN_RESULTS_VAR = "REWARDLESS_OWN_RESULTS"
 TABLES_VAR = "REWARDLESS_TABLES"
 RUNS_VAR = "REWARDLESS_RUNS"
 SUBMISSIONS_VAR = "REWARDLESS_SUBMISSIONS"
@@ -80,6 +84,11 @@ def _root(override: str | os.PathLike[str] | None, variable: str, in_checkout: t
 def results_root(override: str | os.PathLike[str] | None = None) -> Path:
     """Root of the ``<profile>/<suite>/<method>/...`` result files (see the module docstring)."""
     return _root(override, RESULTS_VAR, ("leaderboard", "results"), "results")
+
+
+def own_results_root(override: str | os.PathLike[str] | None = None) -> Path:
+    """Root of the results of methods that are not reference baselines (module docstring)."""
+    return _root(override, OWN_RESULTS_VAR, ("runs", "results"), "own-results")
 
 
 def tables_root(override: str | os.PathLike[str] | None = None) -> Path:

@@ -7,6 +7,7 @@ Mounted into the main CLI (``benchmark/cli.py``); also runnable as
 from __future__ import annotations
 
 import datetime as dt
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -134,7 +135,6 @@ def run(
     from benchmark.results import load_result, task_score
     from benchmark.runner import execute, pending, plan, replaced
 
-    results = paths.results_root(results)
     provenance.check_device(device)  # a user error (exit 2) before any planning or data work
     suites = _split(suite) or paper_suites()
     seed_list = _seeds(_split(seeds))
@@ -142,6 +142,7 @@ def run(
     for s in suites:
         ms = _split(methods) or table_methods(s)
         runs += plan(profile, [s], ms, seeds=seed_list, tasks=_split(tasks))
+    results = _results_root(results, runs)
     todo = pending(runs, results)
     typer.echo(f"{len(runs)} runs planned, {len(runs) - len(todo)} done, {len(todo)} to run"
                + _time_left(runs, todo, results, 1 if ray else workers))
@@ -191,6 +192,31 @@ def run(
     if failed is not None:
         typer.echo(str(failed), err=True)
         raise typer.Exit(1)
+
+
+def _results_root(given: Path | None, runs: list) -> Path:
+    """Where these runs' results go: `given`, else by whose methods they are.
+
+    The reference baselines' results go to the results root (committed in a checkout); any
+    other method's to the own-results root (`benchmark.paths.own_results_root`, never tracked),
+    so that a researcher's results are theirs to check and submit. One command mixing both
+    without ``--results`` is refused: the two go to different places.
+    """
+    if given is not None or os.environ.get(paths.RESULTS_VAR):
+        return paths.results_root(given)
+    from benchmark.agent import reference_methods
+
+    reference = reference_methods()
+    own = sorted({r.method for r in runs if reference.get(r.method) != r.target})
+    if not own:
+        return paths.results_root()
+    if len(own) < len({r.method for r in runs}):
+        raise typer.BadParameter(
+            f"{', '.join(own)} {'is' if len(own) == 1 else 'are'} not a reference baseline: its "
+            f"results go to {paths.own_results_root()}, the baselines' to "
+            f"{paths.results_root()}; run them in two commands, or give --results",
+            param_hint="--methods")
+    return paths.own_results_root()
 
 
 @app.command()
