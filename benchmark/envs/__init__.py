@@ -26,6 +26,10 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
+from benchmark import gl
+
+gl.choose_backend()  # before any domain imports MuJoCo (headless machines: egl, else osmesa)
+
 if TYPE_CHECKING:
     from benchmark.protocol import Suite
 
