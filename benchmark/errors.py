@@ -7,8 +7,7 @@ Programming errors (a wrong argument type, an impossible value) stay `TypeError`
 
 from __future__ import annotations
 
-__all__ = ["CacheDirError", "DatasetError", "DownloadError", "ExportError", "RenderingError",
-           "RewardlessError"]
+__all__ = ["CacheDirError", "DatasetError", "DownloadError", "ExportError", "RewardlessError"]
 
 
 class RewardlessError(Exception):
@@ -29,7 +28,3 @@ class CacheDirError(RewardlessError):
 
 class ExportError(RewardlessError):
     """A dataset cannot be exported: unknown format, unwritable output, an export in the way."""
-
-
-class RenderingError(RewardlessError):
-    """MuJoCo cannot render offscreen here (no working EGL or OSMesa); says what to install."""

@@ -5,7 +5,7 @@ needs a display, and on a headless machine (a server, CI, a container) rendering
 an opaque ``FatalError``. `choose_backend` runs when `benchmark.envs` is imported, before any
 domain imports MuJoCo: a ``MUJOCO_GL`` the user set is kept; with a display, MuJoCo's default is
 kept; otherwise ``egl`` if libEGL loads, else ``osmesa`` if libOSMesa loads (software rendering,
-slower: bench/bench_render.py measures both), else nothing is set and a render says what to
+slower: bench/bench_render.py measures both), else nothing is set and a warning says what to
 install (`RENDERING_HELP`). A program that imports ``mujoco`` itself before ``benchmark`` must
 set ``MUJOCO_GL`` itself: the choice cannot be changed after the import.
 """
@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import ctypes
 import os
+import warnings
 from collections.abc import Callable, MutableMapping
 
 #: Backends in the order tried, each with the shared libraries that make it work.
 BACKENDS = (("egl", ("libEGL.so.1", "libEGL.so")),
             ("osmesa", ("libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so")))
 
-#: What a failed offscreen render tells the user to do.
+#: What a headless machine without EGL or OSMesa is told to do.
 RENDERING_HELP = ("offscreen rendering needs EGL or OSMesa: on Debian/Ubuntu install "
                   "libegl1 libegl-mesa0 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa), or set "
                   "MUJOCO_GL to a backend that works here before importing benchmark or mujoco")
@@ -49,18 +50,7 @@ def choose_backend(environ: MutableMapping[str, str] = os.environ,
             environ["MUJOCO_GL"] = backend
             environ.setdefault("PYOPENGL_PLATFORM", backend)
             return backend
+    warnings.warn(f"no display and no offscreen OpenGL library: image observations and "
+                  f"renders will fail; {RENDERING_HELP}", RuntimeWarning, stacklevel=2)
     return None
 
-
-def renderer(model: object, height: int, width: int) -> object:
-    """A ``mujoco.Renderer``; a backend that cannot render raises `RenderingError` saying why."""
-    import mujoco
-
-    from benchmark.errors import RenderingError
-
-    try:
-        return mujoco.Renderer(model, height, width)
-    except Exception as err:  # mujoco.FatalError, or the GL loader's own errors
-        backend = os.environ.get("MUJOCO_GL") or "unset (MuJoCo's glfw default needs a display)"
-        raise RenderingError(f"MuJoCo could not render offscreen with MUJOCO_GL={backend}: "
-                             f"{err}; {RENDERING_HELP}") from err

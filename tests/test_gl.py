@@ -24,20 +24,9 @@ def test_headless_takes_egl_then_osmesa_then_says_nothing_was_found():
     assert gl.choose_backend(env, lambda lib: "OSMesa" in lib) == "osmesa"
     assert env["MUJOCO_GL"] == "osmesa"
     env = {}
-    assert gl.choose_backend(env, lambda lib: False) is None and env == {}
-
-
-def test_a_backend_that_cannot_render_names_what_to_install(monkeypatch):
-    import mujoco
-
-    def fail(*args):
-        raise mujoco.FatalError("gladLoadGL error")
-
-    monkeypatch.setattr(mujoco, "Renderer", fail)
-    from benchmark.errors import RenderingError
-
-    with pytest.raises(RenderingError, match="gladLoadGL error.*libegl1 libegl-mesa0"):
-        gl.renderer(None, 64, 64)
+    with pytest.warns(RuntimeWarning, match="libegl1 libegl-mesa0 libgl1-mesa-dri"):
+        assert gl.choose_backend(env, lambda lib: False) is None
+    assert env == {}
 
 
 def test_the_multimodal_env_renders_without_mujoco_gl_set(tmp_path):

@@ -58,7 +58,6 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from benchmark import gl
 from benchmark.envs.doordrawer import EPISODE_STEPS
 from benchmark.envs.doordrawer import TASKS as DOORDRAWER_TASKS
 
@@ -196,8 +195,8 @@ class DoorDrawerEnv(gym.Env):
         high = np.full(OBS_DIM, np.inf, dtype=np.float32)
         for start in (0, _STATE_DIM):
             low[start + 3], high[start + 3] = 0.0, 1.0  # gripper opening, normalised
-        # The hidden goal (Meta-World's partially observable envs) is always 0; unbounded here
-        # rather than [0, 0], a degenerate box that gymnasium's env checker warns about.
+        goal = slice(2 * _STATE_DIM, 2 * _STATE_DIM + 3)
+        low[goal], high[goal] = 0.0, 0.0  # hidden goal
         low[-len(DOORDRAWER_TASKS) :], high[-len(DOORDRAWER_TASKS) :] = 0.0, 1.0
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
 
@@ -381,7 +380,7 @@ class DoorDrawerEnv(gym.Env):
             self.model.vis.quality.shadowsize = 0
             self.model.vis.quality.offsamples = 0
             self.model.mat_reflectance[:] = 0.0
-            self._renderer = gl.renderer(self.model, self.height, self.width)
+            self._renderer = mujoco.Renderer(self.model, self.height, self.width)
             # Free the GL context before interpreter teardown unloads EGL (else __del__ errors).
             ref = weakref.ref(self)
             atexit.register(lambda: (env := ref()) is not None and env.close())

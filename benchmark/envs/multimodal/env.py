@@ -65,9 +65,8 @@ along the row of objects of this layout from the door's end, where the door safe
 others; we document ours as a deviation.
 Rendering uses software-friendly settings: no shadows (``shadowsize = 0``), no multisampling
 (``offsamples = 0``), no reflections, sites hidden (they include Meta-World's debug markers).
-On a headless machine `benchmark.gl` sets ``MUJOCO_GL`` (egl, else osmesa) when
-`benchmark.envs` is imported, before MuJoCo is; a render that cannot work says what to install.
-Cost on one core of the 2-core reference machine (``bench/bench_render.py``):
+Headless machines need ``MUJOCO_GL=egl`` (or ``osmesa``) set before MuJoCo is imported (the
+Makefile exports it). Cost on one core of the 2-core reference machine (``bench/bench_render.py``):
 about 130 agent steps/s with images (a 64x64 frame takes ~7 ms in Mesa's llvmpipe, mostly the
 arm's 77K mesh triangles), about 850 without.
 
@@ -98,7 +97,6 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from benchmark import gl
 from benchmark.envs.multimodal import AGENT_STEPS
 from benchmark.envs.multimodal import TASKS as MULTIMODAL_TASKS
 
@@ -442,7 +440,7 @@ class MultimodalEnv(gym.Env):
     # ---------------------------------------------------------------------------- helpers
     def _render(self) -> np.ndarray:
         if self._renderer is None:
-            self._renderer = gl.renderer(self.model, IMAGE_SIZE, IMAGE_SIZE)
+            self._renderer = mujoco.Renderer(self.model, IMAGE_SIZE, IMAGE_SIZE)
             if not _LIVE_ENVS:
                 atexit.unregister(_close_renderers)
                 atexit.register(_close_renderers)
