@@ -331,7 +331,12 @@ def run_config(method: Method, suite: str, profile: str) -> Any:
     a ``configs`` package and the file exists (`benchmark.configs`). The runner, the plan's
     staleness check and the tables all call this, so they agree.
     """
-    return configs.resolve(method, suite, profile)
+    return configs.resolve(method, suite, profile, readers=_readers_of)
+
+
+def _readers_of(package: str) -> dict[str, Method]:
+    """Every installed method that declares the override package `package`, by name."""
+    return {name: m for name in methods() if (m := load_method(name)).configs == package}
 
 
 def config_from_dict(cls: type, values: Mapping[str, Any]) -> Any:

@@ -24,7 +24,7 @@ import dataclasses
 import importlib.resources
 import json
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from functools import cache
 from typing import Any
 
@@ -116,13 +116,21 @@ def override_file(package: str, suite: str, profile: str) -> Any:
     return importlib.resources.files(package) / f"{suite}-{profile}.toml"
 
 
-def resolve(method: Any, suite: str, profile: str) -> Any:
+#: Readers of an override package: package -> {method name: method} of every installed method
+#: that declares it (`benchmark.agent.run_config` passes the registry's; this module sits below
+#: the registry and knows no methods of its own).
+Readers = Callable[[str], Mapping[str, Any]]
+
+
+def resolve(method: Any, suite: str, profile: str, readers: Readers) -> Any:
     """The config `method` runs with on `suite` at `profile`: defaults, then its file's overrides.
 
     Args:
         method: A `benchmark.agent.Method`.
         suite: Suite name.
         profile: Profile name.
+        readers: The methods reading each override package; the first time a file is used,
+            every one of them is checked against it (a key that fits none is a typo).
 
     Raises:
         ConfigFileError: The method's override file for this suite and profile is invalid.
@@ -132,8 +140,16 @@ def resolve(method: Any, suite: str, profile: str) -> Any:
     data = _read(method.configs, suite, profile)
     if data is None:
         return method.build_config()
-    return build(method.config, *_layers(data, method.name, method.config,
-                                         override_file(method.configs, suite, profile)))
+    path = override_file(method.configs, suite, profile)
+    key = (method.configs, suite, profile)
+    if _CHECKED.get(key) is not data:  # once per file as read (a re-read file is checked again)
+        _check(path, method.configs, data, readers(method.configs))
+        _CHECKED[key] = data
+    return build(method.config, *_layers(data, method.name, method.config, path))
+
+
+#: The parsed file each (package, suite, profile) was last checked as (`resolve`).
+_CHECKED: dict[tuple[str, str, str], dict[str, Any]] = {}
 
 
 def _layers(data: dict[str, Any], name: str, cls: type, path: Any) -> list[tuple[dict, str]]:
@@ -146,7 +162,7 @@ def _layers(data: dict[str, Any], name: str, cls: type, path: Any) -> list[tuple
 
 @cache
 def _read(package: str, suite: str, profile: str) -> dict[str, Any] | None:
-    """The parsed and checked file, or None (once per file and process)."""
+    """The parsed file (its tables checked; its fields by `resolve`), or None; once per file."""
     path = override_file(package, suite, profile)
     if not path.is_file():
         return None
@@ -157,15 +173,10 @@ def _read(package: str, suite: str, profile: str) -> dict[str, Any] | None:
     unknown = sorted(set(data) - {"all", "methods"})
     if unknown:
         raise ConfigFileError(f"{path}: unknown table(s) {unknown}; expected [all], [methods.X]")
-    _check(path, package, data)
     return data
 
 
-def _check(path: Any, package: str, data: dict[str, Any]) -> None:
-    from benchmark.agent import load_method, methods
-
-    served = {name: m for name in methods()
-              if (m := load_method(name)).configs == package}
+def _check(path: Any, package: str, data: dict[str, Any], served: Mapping[str, Any]) -> None:
     unknown = sorted(set(data.get("methods", {})) - set(served))
     if unknown:
         raise ConfigFileError(f"{path}: [methods] names method(s) {unknown} that do not read "

@@ -6,9 +6,9 @@ each scored checkpoint gets, the fixed evaluation reset seeds, the success metri
 seeds and the aggregate. `get(suite, profile)` is the only way the runner, `evaluate()` and the
 tables learn it, so a protocol cannot drift between them.
 
-A suite is declared where its domain is (``benchmark/envs/<domain>/__init__.py``, a `Suite` with
-one `Settings` per profile, each number there with its source); this module holds the rules every
-suite shares. Profiles:
+A suite is declared where its domain is (``benchmark/envs/<domain>/suites.py``, a `Suite` with
+one `Settings` per profile, each number there with its source, records of `benchmark.suite`);
+this module looks them up and holds the rules every suite shares. Profiles:
     ``paper``: the papers' settings (where a paper is silent, the decision is written beside the
         number, never hidden in code).
     ``cpu``: state observations and reduced steps, sized so one whole table finishes on a 2-core
@@ -31,191 +31,24 @@ finite action outside the action box is clipped to it (`benchmark.evaluate.check
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
-from dataclasses import dataclass
 
-PROFILES = ("smoke", "cpu", "paper", "ci")
-
-#: Success metric name: an episode succeeds if ``info["success"]`` is true at any step.
-ANY_STEP = "any_step"
-
-#: How the tables summarise a cell, a difference or a level test (`benchmark.stats`): the one
-#: interval method, named the same in every result's protocol, caption, finding and page.
-INTERVAL_METHOD = ("95% hierarchical bootstrap interval (seeds resampled, then each seed's "
-                   "episodes: Beta(k+1/2, n-k+1/2)), 10,000 draws, holding the observed mean; "
-                   "none from one seed")
-
-#: Evaluation reset seeds start here: far above the seeds datasets use, so no evaluation episode
-#: starts from a state a dataset episode started from.
-EVAL_SEED_BASE = 1_000_000_000
-
-
-@dataclass(frozen=True)
-class Protocol:
-    """How one suite is trained and scored at one profile.
-
-    Attributes:
-        suite: Suite name (``"multimodal"``, ``"doordrawer"``).
-        profile: One of `PROFILES`.
-        domain: Environment domain (a registered `benchmark.envs.Domain`).
-        env_id: Gymnasium id evaluated on.
-        tasks: Task names, in table order.
-        multitask: True when one run trains ONE task-conditioned agent that is evaluated on every
-            task (door/drawer: a run = method x seed); False when a run is method x task x seed.
-        dataset_id: The transitions dataset a method's view is loaded from.
-        success_examples_id: Dataset of success examples (None: taken from `dataset_id` itself).
-        images: Whether observations include images (False = state observations).
-        train_steps: Gradient steps per run.
-        checkpoint_every: Steps between checkpoints; every checkpoint is evaluated (curves).
-        scored_checkpoints: The final this-many checkpoints are scored.
-        eval_episodes: Evaluation episodes per task per checkpoint.
-        seeds: Training seeds.
-        success_metric: How an episode's success is decided (`ANY_STEP`).
-        aggregate: How seed scores are summarised in tables.
-        source: Where each number comes from.
-    """
-
-    suite: str
-    profile: str
-    domain: str
-    env_id: str
-    tasks: tuple[str, ...]
-    multitask: bool
-    dataset_id: str
-    success_examples_id: str | None
-    images: bool
-    train_steps: int
-    checkpoint_every: int
-    scored_checkpoints: int
-    eval_episodes: int
-    seeds: tuple[int, ...]
-    success_metric: str = ANY_STEP
-    aggregate: str = ("mean over seeds with a " + INTERVAL_METHOD
-                      + "; IQM and P(improvement): rliable, stratified bootstrap")
-    source: str = ""
-
-    def __post_init__(self) -> None:
-        if self.profile not in PROFILES:
-            raise ValueError(f"unknown profile {self.profile!r}; expected one of {PROFILES}")
-        if self.train_steps % self.checkpoint_every:
-            raise ValueError("train_steps must be a multiple of checkpoint_every")
-        if not 1 <= self.scored_checkpoints <= self.train_steps // self.checkpoint_every:
-            raise ValueError("scored_checkpoints must be between 1 and the number of checkpoints")
-        if self.eval_episodes < 1 or not self.seeds:
-            raise ValueError("need at least one evaluation episode and one seed")
-
-    @property
-    def checkpoint_steps(self) -> tuple[int, ...]:
-        """Steps at which a checkpoint is taken and evaluated: every, 2*every, ..., train_steps."""
-        return tuple(range(self.checkpoint_every, self.train_steps + 1, self.checkpoint_every))
-
-    @property
-    def scored_steps(self) -> tuple[int, ...]:
-        """The checkpoints that count for the score: the final `scored_checkpoints` ones."""
-        return self.checkpoint_steps[-self.scored_checkpoints:]
-
-    @property
-    def eval_seeds(self) -> tuple[int, ...]:
-        """The fixed evaluation reset seeds, the same for every task, checkpoint and training seed.
-
-        Same seeds everywhere make checkpoints and methods paired comparisons.
-        """
-        return tuple(range(EVAL_SEED_BASE, EVAL_SEED_BASE + self.eval_episodes))
-
-    @property
-    def episodes_per_score(self) -> int:
-        """Evaluation episodes behind one (task, seed) score."""
-        return self.scored_checkpoints * self.eval_episodes
-
-    def to_dict(self) -> dict:
-        """A JSON-ready dict of every field."""
-        d = dataclasses.asdict(self)
-        d["tasks"], d["seeds"] = list(self.tasks), list(self.seeds)
-        return d
-
-    @property
-    def hash(self) -> str:
-        """sha256 (first 16 hex digits) of the canonical `to_dict()` (see `protocol_hash`)."""
-        return protocol_hash(self.to_dict())
-
-
-#: Fields of the first protocols that no longer vary: every suite loaded its data with
-#: ``benchmark.data:load`` and registered its env by importing ``benchmark.envs`` (the toy suite
-#: had its own loader, since replaced by a real dataset). Their values stay in the hashed form, so
-#: the hash of a protocol is the same whether its dict was written before or after they went.
-_FIXED_FIELDS = {"data_loader": "benchmark.data:load", "env_module": "benchmark.envs"}
-
-
-#: `Protocol.aggregate` describes how the tables summarise runs; it changes nothing a run does,
-#: so it is not hashed: its value when hashes were first taken stands in for whatever a protocol
-#: says, and every earlier hash holds while the description can tell the truth (issue 44: it said
-#: "t-interval" while the tables drew a bootstrap).
-_UNHASHED = {"aggregate": "mean over seeds +- 95% t-interval; IQM + stratified bootstrap (rliable)"}
-
-
-def protocol_hash(protocol: dict) -> str:
-    """sha256 (first 16 hex digits) of a protocol dict's canonical JSON.
-
-    Used for a live `Protocol` and for the protocol a result file recorded, so a result can be
-    checked against the protocol it claims (`benchmark.results.check`). `_UNHASHED` fields do
-    not count.
-    """
-    canonical = {**_FIXED_FIELDS, **protocol, **_UNHASHED}
-    blob = json.dumps(canonical, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
-
-
-@dataclass(frozen=True)
-class Settings:
-    """The per-profile part of a suite's protocol (see `Protocol` for each field).
-
-    ``dataset_id`` / ``success_examples_id`` replace the suite's own for this profile only (the
-    smoke profile reads the tiny datasets).
-    """
-
-    images: bool
-    train_steps: int
-    checkpoint_every: int
-    scored_checkpoints: int
-    eval_episodes: int
-    seeds: tuple[int, ...]
-    source: str
-    dataset_id: str | None = None
-    success_examples_id: str | None = None
-
-
-@dataclass(frozen=True)
-class Suite:
-    """An evaluation suite over a domain, declared in the domain's folder.
-
-    Attributes:
-        name: Suite name (``--suite``, results folder, table columns).
-        domain: Name of the `benchmark.envs.Domain` it is evaluated in.
-        multitask: One task-conditioned agent per seed (True) or one agent per task (False).
-        dataset_id: Transitions dataset of the paper and cpu profiles.
-        success_examples_id: Dataset of success examples (None: taken from the transitions).
-        profiles: Profile name -> `Settings`.
-        in_tables: Whether paper tables and ``reproduce`` run it (the toy suite: no).
-    """
-
-    name: str
-    domain: str
-    multitask: bool
-    dataset_id: str
-    success_examples_id: str | None
-    profiles: dict[str, Settings]
-    in_tables: bool = True
-
-    def __post_init__(self) -> None:
-        unknown = sorted(set(self.profiles) - set(PROFILES))
-        if unknown:
-            raise ValueError(f"suite {self.name!r}: unknown profile(s) {unknown}; {PROFILES}")
+# The records live in the leaf module `benchmark.suite` (domains import them from there); they
+# are this module's public names too, since every caller asks `benchmark.protocol` for them.
+from benchmark.suite import (  # noqa: F401
+    ANY_STEP,
+    EVAL_SEED_BASE,
+    INTERVAL_METHOD,
+    PROFILES,
+    Protocol,
+    Settings,
+    Suite,
+    protocol_hash,
+)
 
 
 def suites() -> dict[str, Suite]:
     """Every registered suite, by name (from the registered domains)."""
-    from benchmark import envs
+    from benchmark import envs  # downward; here, not at the top, so `--help` needs no gymnasium
 
     return {s.name: s for d in envs.domains() for s in d.suites}
 

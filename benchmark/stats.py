@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats as sps
 
-from benchmark.protocol import INTERVAL_METHOD
+from benchmark.suite import INTERVAL_METHOD
 
 __all__ = ["INTERVAL_METHOD", "Counts", "Interval", "difference", "interval", "iqm", "mean_ci",
            "probability_of_improvement", "versus_level"]

@@ -10,7 +10,8 @@ import pytest
 from baselines import CONFIGS
 from benchmark import configs
 from benchmark.agent import Method, config_hash, load_method, methods
-from benchmark.configs import ConfigFileError, build, resolve
+from benchmark.agent import run_config as resolve
+from benchmark.configs import ConfigFileError, build
 
 CQL_METHODS = [n for n in methods()
                if "cql" in {f.name for f in dataclasses.fields(load_method(n).config)}]

@@ -31,7 +31,7 @@ from benchmark import gl
 gl.choose_backend()  # before any domain imports MuJoCo (headless machines: egl, else osmesa)
 
 if TYPE_CHECKING:
-    from benchmark.protocol import Suite
+    from benchmark.suite import Suite
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,7 @@ class Domain:
         roller: ``"module:Class"`` of the behaviour roller, ``Class(images=...)`` with
             ``rollout(task, behaviour, seed) -> Episode`` (docs/ARCHITECTURE.md, "Roller").
         images: Whether the env can render image observations.
-        suites: The evaluation suites over this domain (`benchmark.protocol.Suite`).
+        suites: The evaluation suites over this domain (`benchmark.suite.Suite`).
         failure: ``"module:function"`` of the domain's failure test, or None (no such states):
             ``function(observations (n, d)) -> (n,) bool``, the states from which no task can be
             completed any more (AntMaze: the ant on its back). Learners value a transition into
@@ -131,7 +131,11 @@ def register(domain: Domain) -> Domain:
     if any(d.env_id == domain.env_id for d in _DOMAINS.values()):
         raise ValueError(f"gymnasium id {domain.env_id!r} is already a domain's")
     if domain.env_id not in gym.envs.registration.registry:
-        gym.register(id=domain.env_id, entry_point=domain.env_entry_point, max_episode_steps=None)
+        # No passive env checker at every gym.make: every domain passes gymnasium's full
+        # check_env in tests/envs/test_domains.py, and the runtime copy only repeated one false
+        # alarm in every run (door/drawer's hidden goal, always 0, is bounded [0, 0]).
+        gym.register(id=domain.env_id, entry_point=domain.env_entry_point, max_episode_steps=None,
+                     disable_env_checker=True)
     _DOMAINS[domain.name] = domain
     return domain
 

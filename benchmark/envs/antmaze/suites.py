@@ -28,7 +28,7 @@ Protocol numbers of the suites (`benchmark.protocol` has the rules every suite s
 from __future__ import annotations
 
 from benchmark.envs.antmaze.maze import Maze
-from benchmark.protocol import Settings, Suite
+from benchmark.suite import Settings, Suite
 
 _DATA_SHARING = "data-sharing paper, Table 1 caption (6 seeds, 95% CI); the rest decided (module)"
 

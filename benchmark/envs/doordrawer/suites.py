@@ -30,7 +30,7 @@ Protocol numbers of the suite (`benchmark.protocol` has the rules every suite sh
 
 from __future__ import annotations
 
-from benchmark.protocol import Settings, Suite
+from benchmark.suite import Settings, Suite
 
 _DATA_SHARING = "data-sharing paper, Table 1 caption (6 seeds, 95% CI); the rest decided (module)"
 

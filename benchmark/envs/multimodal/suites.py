@@ -23,7 +23,7 @@ Protocol numbers of the suite (`benchmark.protocol` has the rules every suite sh
 
 from __future__ import annotations
 
-from benchmark.protocol import Settings, Suite
+from benchmark.suite import Settings, Suite
 
 _EXAMPLE_BASED = "example-based paper, Sec. 5 and Table 1 caption"
 

@@ -26,7 +26,7 @@ training of a task-agnostic method serving every task). Never in a table.
 
 from __future__ import annotations
 
-from benchmark.protocol import Settings, Suite
+from benchmark.suite import Settings, Suite
 
 SUITE = Suite(
     name="toy", domain="toy", multitask=True, dataset_id="toy/reach-v1",
