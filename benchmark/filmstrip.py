@@ -25,7 +25,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import torch
 
 from benchmark import paths
 from benchmark import protocol as protocol_mod
@@ -34,6 +33,7 @@ from benchmark.errors import RewardlessError
 from benchmark.evaluate import EpisodeOutcome, evaluate
 from benchmark.files import write_atomic
 from benchmark.results import load_result
+from benchmark.runner import checkpoints
 from benchmark.runner.loop import final_agent_path, setup
 from benchmark.runner.plan import RunSpec, plan, share_training
 
@@ -147,7 +147,10 @@ def film(profile: str, suite: str, method: str, seed: int, tasks: Sequence[str] 
         if not agent_file.exists():
             raise FilmstripError(f"{agent_file}: no final agent of {spec.key} (runs keep it since "
                                  f"this version; one made elsewhere is not here): `{retrain}`")
-        state = torch.load(agent_file, weights_only=True)
+        try:
+            state = checkpoints.load(agent_file)
+        except checkpoints.CheckpointError as err:
+            raise FilmstripError(f"{agent_file}: {err}: `{retrain}`") from None
         s = setup(spec, render_mode="rgb_array")
         try:
             if (state.get("protocol_hash"), state.get("config_hash")) != (

@@ -11,8 +11,10 @@ protocol's data, config, seeding and agent) for ``--steps`` updates, evaluates e
 ``--eval-every`` with THE evaluation (the protocol's reset seeds and episode count), and appends
 one JSON line per evaluation (successes per task, the mean of the update's scalars since the last
 one, updates/s, the CPU). Its numbers are curves, not results: they never enter a table.
+It trains through the runner's own `benchmark.runner.loop.Trainer` (the one training loop).
 Resumable: the agent and RNG states are saved beside the output at every evaluation
-(``<out>.pt``); a rerun continues, and a larger ``--steps`` extends a finished curve. The state
+(``<out>.pt``, `benchmark.runner.checkpoints`: checksummed, never unpickling code); a rerun
+continues, and a larger ``--steps`` extends a finished curve. The state
 records the protocol's and the config's hashes: a rerun whose protocol or config differs (a
 changed default, another ``--set``) stops with an error naming the file instead of appending
 another training to it (a state saved before the hashes were recorded is continued as it is).
@@ -27,8 +29,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import random
 import re
 import sys
 import time
@@ -43,10 +43,10 @@ sys.path.insert(0, str(ROOT))
 
 from benchmark import numerics  # noqa: E402
 from benchmark.agent import config_hash, config_to_dict  # noqa: E402
-from benchmark.evaluate import evaluate_protocol  # noqa: E402
 from benchmark.processes import keep_freed_memory  # noqa: E402
 from benchmark.provenance import code_version, hardware  # noqa: E402
-from benchmark.runner.loop import setup  # noqa: E402
+from benchmark.runner import checkpoints  # noqa: E402
+from benchmark.runner.loop import Trainer, setup  # noqa: E402
 from benchmark.runner.plan import plan, share_training  # noqa: E402
 
 
@@ -79,50 +79,44 @@ def main() -> None:
     ckpt = out.with_suffix(".pt")
     s = setup(spec, overrides=overrides)
     hashes = {"protocol_hash": s.protocol.hash, "config_hash": config_hash(s.config)}
-    rng, agent = s.fresh()
-    step, elapsed = 0, 0.0
+    trainer = Trainer(s)
+    elapsed = 0.0
     if ckpt.exists():
-        state = torch.load(ckpt, weights_only=False)
+        try:
+            state = checkpoints.load(ckpt)
+        except checkpoints.CheckpointError as err:
+            raise SystemExit(f"{ckpt}: {err}; remove it and {out.name} to start over") from None
         for key, now in hashes.items():
             if state.get(key, now) != now:
                 raise SystemExit(
                     f"{ckpt}: this curve was trained with {key.split('_')[0]} {state[key]}, "
                     f"this run's is {now} (a changed default or --set); not appending to "
                     f"{out.name}: give --out a new file, or remove both to start over")
-        agent.load_state_dict(state["agent"])
-        rng.bit_generator.state = state["np_rng"]
-        torch.set_rng_state(state["torch_rng"])
-        random.setstate(state["py_random"])
-        step, elapsed = state["step"], state["elapsed"]
+        trainer.restore(state)
+        elapsed = state["elapsed"]
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("a") as log:
-        if step == 0:
+        if trainer.step == 0:
             log.write(json.dumps({"event": "start", "run": spec.key, "steps": args.steps,
                                   "eval_every": args.eval_every, "code": code_version(),
                                   "cpu": hardware().get("cpu"), "hardware": hardware(),
                                   "numerics": numerics.of_run(config_to_dict(s.config)),
                                   "threads": args.threads, **hashes,
                                   "overrides": overrides}) + "\n")
-        while step < args.steps:
-            t0, sums = time.perf_counter(), {}
-            n = min(args.eval_every, args.steps - step)
-            for _ in range(n):
-                for k, v in agent.update(agent.sample(rng)).items():
-                    sums[k] = sums.get(k, 0.0) + float(v)
+        while trainer.step < args.steps:
+            t0 = time.perf_counter()
+            n = min(args.eval_every, args.steps - trainer.step)
+            train = trainer.train_to(trainer.step + n)
             dt = time.perf_counter() - t0
-            step, elapsed = step + n, elapsed + dt
-            outcomes = evaluate_protocol(agent.act, s.env, s.protocol, s.tasks)
+            elapsed += dt
+            outcomes = trainer.evaluate()
             log.write(json.dumps({
-                "event": "eval", "step": step, "updates_per_s": round(n / dt, 2),
+                "event": "eval", "step": trainer.step, "updates_per_s": round(n / dt, 2),
                 "success": {t: [o.success for o in v] for t, v in outcomes.items()},
-                "train": {k: v / n for k, v in sums.items()}}) + "\n")
+                "train": train}) + "\n")
             log.flush()
-            tmp = ckpt.with_name(f".{ckpt.name}.{os.getpid()}.tmp")
-            torch.save({"agent": agent.state_dict(), "np_rng": rng.bit_generator.state,
-                        "torch_rng": torch.get_rng_state(), "py_random": random.getstate(),
-                        "step": step, "elapsed": elapsed, **hashes}, tmp)
-            os.replace(tmp, ckpt)
-            print(f"{spec.key} step {step}: " + ", ".join(
+            checkpoints.save(ckpt, {**trainer.state(), "elapsed": elapsed, **hashes})
+            print(f"{spec.key} step {trainer.step}: " + ", ".join(
                 f"{t} {np.mean([o.success for o in v]):.2f}" for t, v in outcomes.items()),
                 flush=True)
     s.env.close()
@@ -140,7 +134,10 @@ def saved_agent(suite: str, profile: str, method: str, seed: int, state: str,
     s = setup(spec, overrides=parse_overrides(sets)[0])
     rng, agent = s.fresh()
     if state != "-":
-        agent.load_state_dict(torch.load(state, weights_only=False)["agent"])
+        try:
+            agent.load_state_dict(checkpoints.load(Path(state))["agent"])
+        except checkpoints.CheckpointError as err:
+            raise SystemExit(f"{state}: {err}") from None
     return s, rng, agent
 
 

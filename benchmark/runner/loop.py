@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import datetime as dt
 import math
-import os
 import random
 import sys
 import time
@@ -47,6 +46,7 @@ from benchmark.results import (
     move_to_history,
     write_result,
 )
+from benchmark.runner import checkpoints
 from benchmark.runner.plan import RunSpec
 
 
@@ -72,35 +72,6 @@ def load_data(method: Method, protocol: Protocol, task: str | None) -> tuple[Any
 def _content_id(dataset_id: str) -> str:
     """The content id of the cached dataset that `load` just verified and read."""
     return read_manifest(dataset_dir(dataset_id) / MANIFEST_NAME).content_id
-
-
-def _save_checkpoint(path: Path, state: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
-
-
-def _read_checkpoint(path: Path) -> dict[str, Any] | None:
-    """The run's checkpoint, or None when there is none or it cannot be read (then set aside)."""
-    if not path.exists():
-        return None
-    try:  # weights_only: tensors, numbers, strings and containers; loading never runs code
-        state = torch.load(path, weights_only=True)
-    except Exception as err:  # truncated, corrupt, or holding objects that would run code
-        _set_aside(path, f"cannot be read ({type(err).__name__}: {err})")
-        return None
-    if not isinstance(state, dict):
-        _set_aside(path, f"holds a {type(state).__name__}, not a checkpoint")
-        return None
-    return state
-
-
-def _set_aside(path: Path, why: str) -> None:
-    """Rename a checkpoint the run cannot use to ``<name>.unusable``, saying so on stderr."""
-    aside = path.with_name(path.name + ".unusable")
-    os.replace(path, aside)
-    print(f"{path}: {why}; moved to {aside.name}, the run starts over", file=sys.stderr)
 
 
 def _seed_all(seed: int) -> np.random.Generator:
@@ -144,6 +115,58 @@ class Setup:
     env: Any
     tasks: list[str]
     fresh: Callable[[], tuple[np.random.Generator, Any]]
+
+
+class Trainer:
+    """One run's agent and RNGs at a step: the one training loop of the suite.
+
+    The runner (`run`), the curve tool (bench/diagnostics/curve.py) and the screens built on it
+    all train through it: ``train_to(step)`` calls ``agent.update(agent.sample(rng))`` until the
+    agent has made `step` updates and returns the mean of each logged scalar since the last
+    call; ``evaluate()`` is the protocol's evaluation (`benchmark.evaluate.evaluate_protocol`);
+    ``state()`` / ``restore(state)`` are everything a resume needs (the agent's state dict, the
+    numpy, torch and Python RNGs, the step), saved by each caller in its own checkpoint.
+    """
+
+    def __init__(self, setup: Setup) -> None:
+        self.setup = setup
+        self.restart()
+
+    def restart(self) -> None:
+        """A fresh agent and RNGs, seeded by the run's seed, at step 0."""
+        self.rng, self.agent = self.setup.fresh()
+        self.step = 0
+
+    def train_to(self, target: int) -> dict[str, float]:
+        """Update until `target` updates are done; the mean of each scalar over these updates."""
+        n = target - self.step
+        if n <= 0:
+            return {}
+        sums: dict[str, float] = {}
+        for _ in range(n):
+            for k, v in self.agent.update(self.agent.sample(self.rng)).items():
+                sums[k] = sums.get(k, 0.0) + float(v)
+        self.step = target
+        return {k: v / n for k, v in sums.items()}
+
+    def evaluate(self) -> dict[str, list]:
+        """The protocol's evaluation of the agent now: task -> episode outcomes."""
+        s = self.setup
+        return evaluate_protocol(self.agent.act, s.env, s.protocol, s.tasks)
+
+    def state(self) -> dict[str, Any]:
+        """What resuming needs: the step, the agent's state dict and the three RNGs' states."""
+        return {"step": self.step, "agent": self.agent.state_dict(),
+                "np_rng": self.rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
+                "py_random": random.getstate()}
+
+    def restore(self, state: Mapping[str, Any]) -> None:
+        """Continue from what `state` returned (raises what the agent's loader raises)."""
+        self.agent.load_state_dict(state["agent"])
+        self.rng.bit_generator.state = state["np_rng"]
+        torch.set_rng_state(state["torch_rng"])
+        random.setstate(state["py_random"])
+        self.step = int(state["step"])
 
 
 def _report(key: str, step: int, steps: int, seconds: float, outcomes: dict) -> None:
@@ -211,62 +234,54 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
     out_path = spec.result_path(results_root)
     ckpt_path = spec.result_path(paths.runs_root(work_root)).with_suffix(".pt")
     s = setup(spec, device=device)
-    protocol, method, config, refs, env, tasks, fresh = (
-        s.protocol, s.method, s.config, s.refs, s.env, s.tasks, s.fresh)
+    protocol, method, config, refs, env, tasks = (
+        s.protocol, s.method, s.config, s.refs, s.env, s.tasks)
 
-    rng, agent = fresh()
-    step, records, elapsed = 0, [], 0.0
+    trainer = Trainer(s)
+    records: list[CheckpointRecord] = []
+    elapsed = 0.0
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
     here = numerics.of_run(config_to_dict(config), device)
-    state = _read_checkpoint(ckpt_path)
+    state = checkpoints.read(ckpt_path)
     if state is not None and (state.get("protocol_hash"), state.get("config_hash"),
                               state.get("covers", [])) != (
             protocol.hash, config_hash(config), list(spec.covers)):
         state = None  # made under another protocol, config or task set: start over, never mix
     if state is not None and state.get("numerics") is None:
-        _set_aside(ckpt_path, "does not record the numerics it was made with")
+        checkpoints.set_aside(ckpt_path, "does not record the numerics it was made with")
         state = None
     if state is not None:  # the same run, but never continued with other arithmetic
         numerics.check_resume(str(ckpt_path), state["numerics"], here)
     if state is not None:
         try:
-            agent.load_state_dict(state["agent"])
-            rng.bit_generator.state = state["np_rng"]
-            torch.set_rng_state(state["torch_rng"])
-            random.setstate(state["py_random"])
-            step, elapsed, started = state["step"], state["wall_time_s"], state["started_at"]
+            trainer.restore(state)
+            elapsed, started = state["wall_time_s"], state["started_at"]
             records = [CheckpointRecord.model_validate(r) for r in state["records"]]
         except Exception as err:  # a checkpoint this code cannot restore: keep it, start over
-            _set_aside(ckpt_path, f"cannot be restored ({type(err).__name__}: {err})")
-            rng, agent = fresh()
-            step, records, elapsed = 0, [], 0.0
+            checkpoints.set_aside(ckpt_path, f"cannot be restored ({type(err).__name__}: {err})")
+            trainer.restart()
+            records, elapsed = [], 0.0
 
     t0 = time.perf_counter() - elapsed
     for target in protocol.checkpoint_steps:
-        if target <= step:
+        if target <= trainer.step:
             continue
-        sums: dict[str, float] = {}
-        for _ in range(target - step):
-            for k, v in agent.update(agent.sample(rng)).items():
-                sums[k] = sums.get(k, 0.0) + float(v)
-        info = {k: v / (target - step) for k, v in sums.items()}
-        step = target
-        outcomes = evaluate_protocol(agent.act, env, protocol, tasks)
+        info = trainer.train_to(target)
+        outcomes = trainer.evaluate()
         records.append(CheckpointRecord(
-            step=step, wall_time_s=round(time.perf_counter() - t0, 3),
+            step=target, wall_time_s=round(time.perf_counter() - t0, 3),
             train={k: (float(v) if math.isfinite(v) else None) for k, v in info.items()},
             evals=[TaskEval(task=t, episodes=[EpisodeRecord(**vars(o)) for o in outcomes[t]])
                    for t in tasks],
         ))
-        _report(spec.key, step, protocol.train_steps, time.perf_counter() - t0, outcomes)
-        _save_checkpoint(ckpt_path, {
+        _report(spec.key, target, protocol.train_steps, time.perf_counter() - t0, outcomes)
+        checkpoints.save(ckpt_path, {
             "run": spec.key, "protocol_hash": protocol.hash, "config_hash": config_hash(config),
-            "covers": list(spec.covers), "numerics": here,
-            "step": step, "agent": agent.state_dict(),
-            "np_rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
-            "py_random": random.getstate(), "records": [r.model_dump() for r in records],
+            "covers": list(spec.covers), "numerics": here, **trainer.state(),
+            "records": [r.model_dump() for r in records],
             "wall_time_s": time.perf_counter() - t0, "started_at": started,
         })
+    step, agent = trainer.step, trainer.agent
     env.close()
 
     common = dict(
@@ -289,7 +304,7 @@ def run(spec: RunSpec, results_root: Path, work_root: Path | None = None,
                          for r in records])) for t in spec.covers]
     # The final agent before the results: a run killed in between is resumed (its checkpoint
     # is kept until the results are written), never left done without its agent.
-    _save_checkpoint(final_agent_path(spec, work_root), {
+    checkpoints.save(final_agent_path(spec, work_root), {
         "run": spec.key, "protocol_hash": protocol.hash, "config_hash": config_hash(config),
         "covers": list(spec.covers), "step": step, "agent": agent.state_dict()})
     for path, result in written:

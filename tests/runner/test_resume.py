@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from benchmark.results import load_result
-from benchmark.runner import plan
+from benchmark.runner import checkpoints, plan
 from benchmark.runner.loop import run
 
 HERE = Path(__file__).parent
@@ -42,13 +42,60 @@ def test_killed_run_resumes_to_identical_result(tmp_path, timeless):
             os.kill(proc.pid, signal.SIGKILL)
     assert proc.returncode == -signal.SIGKILL
     assert not spec.result_path(results).exists()
-    step = torch.load(ckpt, weights_only=False)["step"]
+    step = checkpoints.load(ckpt)["step"]
     assert 0 < step < 40
 
     resumed = load_result(run(spec, results, work, threads=1))
     assert not ckpt.exists()
     fresh = load_result(run(spec, tmp_path / "fresh", tmp_path / "fresh_work", threads=1))
     assert timeless(resumed) == timeless(fresh)
+
+
+def _killed_mid_run(spec, results: Path, work: Path) -> Path:
+    """Start `spec` in a CLI process, SIGKILL it once its first checkpoint exists."""
+    ckpt = spec.result_path(work).with_suffix(".pt")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(HERE), str(REPO)]),
+           "REWARDLESS_RUNS": str(work)}
+    cmd = [sys.executable, "-m", "benchmark.runner.cli", "run", "--profile", "smoke",
+           "--suite", "toy", "--methods", spec.target, "--seeds", str(spec.seed),
+           "--threads", "1", "--results", str(results)]
+    proc = subprocess.Popen(cmd, env=env, cwd=REPO, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not ckpt.exists():
+            assert proc.poll() is None and time.monotonic() < deadline, "no checkpoint written"
+            time.sleep(0.02)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    return ckpt
+
+
+def test_a_flipped_byte_in_a_checkpoint_is_caught_and_the_run_starts_over(
+        tmp_path, capsys, timeless):
+    (spec,) = plan("smoke", ["toy"], ["sleepy_method:make"], seeds=[0])
+    results, work = tmp_path / "results", tmp_path / "work"
+    ckpt = _killed_mid_run(spec, results, work)
+    raw = bytearray(ckpt.read_bytes())
+    raw[len(raw) // 2] ^= 0x01  # one bit, inside the saved weights
+    ckpt.write_bytes(bytes(raw))
+    again = load_result(run(spec, results, work, threads=1))
+    err = capsys.readouterr().err
+    assert "is damaged" in err and "the run starts over" in err
+    assert ckpt.with_name(ckpt.name + ".unusable").exists()
+    fresh = load_result(run(spec, tmp_path / "fresh", tmp_path / "fresh_work", threads=1))
+    assert timeless(again) == timeless(fresh)
+
+
+def test_a_checkpoint_written_before_checksums_still_resumes(tmp_path):
+    state = {"step": 3, "agent": {"w": torch.ones(2)}}
+    legacy = tmp_path / "old.pt"
+    torch.save(state, legacy)
+    assert checkpoints.load(legacy)["step"] == 3
+    checkpoints.save(tmp_path / "new.pt", state)
+    assert (tmp_path / "new.pt").read_bytes().startswith(checkpoints.MAGIC)
+    assert torch.equal(checkpoints.load(tmp_path / "new.pt")["agent"]["w"], torch.ones(2))
 
 
 def test_checkpoint_of_another_protocol_or_config_is_not_resumed(tmp_path, timeless):
