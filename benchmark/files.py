@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import tempfile
 from collections.abc import Iterator
@@ -49,3 +50,49 @@ def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
+
+
+#: The largest JSON file the suite reads, by kind (`read_json`): far above any real one (a
+#: cpu result is ~0.1 MB, the largest dataset manifest 0.06 MB), far below what hurts a build.
+JSON_LIMITS = {"result": 32 << 20, "manifest": 8 << 20}
+#: The largest small text file read whole (a submission's metadata).
+TEXT_LIMIT = 64 << 10
+
+
+class UnreadableFile(ValueError):
+    """A file the suite will not read: too large, not UTF-8, not JSON, or nested too deep."""
+
+
+def read_text(path: Path, limit: int = TEXT_LIMIT) -> str:
+    """The UTF-8 text of `path`, refusing a file over `limit` bytes before reading it.
+
+    Raises:
+        UnreadableFile: Over the limit or not UTF-8, naming the file.
+        OSError: It cannot be opened.
+    """
+    path = Path(path)
+    size = path.stat().st_size
+    if size > limit:
+        raise UnreadableFile(f"{path}: {size:,} bytes, over the {limit:,} this file may hold")
+    try:
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise UnreadableFile(f"{path}: not UTF-8 text (byte {err.start}: "
+                             f"{err.object[err.start:err.start + 1]!r})") from None
+
+
+def read_json(path: Path, kind: str) -> object:
+    """The JSON value of `path`, a file of `kind` (`JSON_LIMITS`), read with bounded cost.
+
+    Raises:
+        UnreadableFile: Over its kind's size, not UTF-8, not JSON, or nested deeper than the
+            parser's recursion allows (a hostile file), naming the file.
+        OSError: It cannot be opened.
+    """
+    text = read_text(path, JSON_LIMITS[kind])
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as err:
+        raise UnreadableFile(f"{path}: not JSON ({err})") from None
+    except RecursionError:
+        raise UnreadableFile(f"{path}: nested too deeply to be a {kind} file") from None

@@ -24,7 +24,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 from benchmark import envs, numerics, paths
 from benchmark import protocol as protocol_mod
 from benchmark.configs import to_dict as config_to_dict
-from benchmark.files import write_atomic
+from benchmark.files import UnreadableFile, read_json, write_atomic
 
 SCHEMA_VERSION = 1
 SUPPORTED_VERSIONS = (1,)
@@ -215,8 +215,11 @@ def load_result(path: Path) -> RunResult:
         ResultError: The file is not valid JSON or not a valid result (message names the file).
     """
     try:
-        raw = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as err:
+        raw = read_json(Path(path), "result")
+    except UnreadableFile as err:  # names the file already
+        raise ResultError(f"{path}: cannot read result: {str(err).removeprefix(f'{path}: ')}"
+                          ) from None
+    except OSError as err:
         raise ResultError(f"{path}: cannot read result: {err}") from None
     return parse_result(raw, str(path))
 

@@ -27,6 +27,7 @@ from pathlib import Path
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from benchmark.errors import RewardlessError
+from benchmark.files import UnreadableFile, read_text
 from benchmark.results import check_file
 
 #: The metadata file at the top of a bundle.
@@ -104,11 +105,14 @@ def load_meta(bundle: Path) -> SubmissionMeta:
     """
     path = Path(bundle) / META_FILE
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = tomllib.loads(read_text(path))
     except FileNotFoundError:
         raise SubmissionError(f"{path}: missing; a bundle needs {META_FILE} with method, "
                               "description and contact") from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+    except UnreadableFile as err:
+        raise SubmissionError(f"{path}: cannot read: {str(err).removeprefix(f'{path}: ')}"
+                              ) from None
+    except (OSError, tomllib.TOMLDecodeError) as err:
         raise SubmissionError(f"{path}: cannot read: {err}") from None
     try:
         return SubmissionMeta.model_validate(raw)
@@ -148,8 +152,14 @@ def check_bundle(bundle: Path) -> tuple[SubmissionMeta | None, list[BundleProble
         problems.append(BundleProblem(".", "no result files (<profile>/<suite>/<method>/"
                                            "[<task>/]seed<k>.json)"))
     allowed = {bundle / META_FILE, *(bundle / f for f in EXTRA_FILES), *files}
+    links = [p for p in sorted(bundle.rglob("*")) if p.is_symlink()]
+    for path in links:  # add would copy what a link points at, which may lie outside the bundle
+        problems.append(BundleProblem(_rel(path, bundle), "a symbolic link: a bundle holds plain "
+                                                          "files and folders only"))
+    if links:
+        files = [p for p in files if not any(p == ln or ln in p.parents for ln in links)]
     for path in sorted(bundle.rglob("*")):
-        if path.is_file() and path not in allowed:
+        if path.is_file() and not path.is_symlink() and path not in allowed:
             problems.append(BundleProblem(_rel(path, bundle), "not a result file (seed<k>.json) "
                                                               f"nor {META_FILE}"))
     for path in files:

@@ -21,7 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from benchmark.data.download import sha256_file
 from benchmark.errors import DatasetError
-from benchmark.files import write_atomic
+from benchmark.files import UnreadableFile, read_json, write_atomic
 
 MANIFEST_VERSION = 1
 MANIFEST_NAME = "manifest.json"
@@ -100,11 +100,17 @@ def read_manifest(path: Path) -> Manifest:
     """
     path = Path(path)
     try:
-        raw = json.loads(path.read_text())
+        raw = read_json(path, "manifest")
     except FileNotFoundError as exc:
         raise DatasetError(f"{path}: no manifest (the dataset is missing or incomplete)") from exc
-    except (OSError, json.JSONDecodeError) as exc:
+    except UnreadableFile as exc:
+        raise DatasetError(f"{path}: unreadable manifest "
+                           f"({str(exc).removeprefix(f'{path}: ')})") from None
+    except OSError as exc:
         raise DatasetError(f"{path}: unreadable manifest ({exc})") from exc
+    if not isinstance(raw, dict):
+        raise DatasetError(f"{path}: unreadable manifest (a JSON {type(raw).__name__}, "
+                           "not an object)")
     if raw.get("manifest_version") != MANIFEST_VERSION:
         raise DatasetError(
             f"{path}: manifest version {raw.get('manifest_version')!r} is not supported "
