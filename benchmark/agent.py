@@ -43,6 +43,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from benchmark import configs
+from benchmark.errors import unknown
 
 #: The views a method may ask for, from least to most information.
 #:
@@ -309,7 +310,8 @@ def load_method(target: str) -> Method:
             return _REGISTRY[target]
         installed = methods()
         if target not in installed:
-            raise ValueError(f"no method {target!r}; registered: {sorted(installed)}")
+            raise ValueError(unknown("method", target, installed)
+                             + " (or give an outside one as module:factory)")
         target = installed[target]
     module_name, _, attr = target.partition(":")
     try:

@@ -458,7 +458,7 @@ def main(argv: list[str] | None = None) -> int:
         if debug:
             raise
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        console.print(f"[red]error:[/red] {message}", highlight=False)
+        console.print(f"[red]error:[/red] {message}", highlight=False, soft_wrap=True)
         console.print("(rewardless ... --debug shows the traceback)", highlight=False)
         return 2
     return code if isinstance(code, int) else 0

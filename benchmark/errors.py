@@ -7,6 +7,9 @@ Programming errors (a wrong argument type, an impossible value) stay `TypeError`
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
+
 __all__ = ["CacheDirError", "DatasetError", "DownloadError", "ExportError", "RewardlessError"]
 
 
@@ -28,3 +31,16 @@ class CacheDirError(RewardlessError):
 
 class ExportError(RewardlessError):
     """A dataset cannot be exported: unknown format, unwritable output, an export in the way."""
+
+
+def unknown(kind: str, name: str, known: Iterable[str]) -> str:
+    """One line for a name that is not one of `known`: the closest, else the whole list.
+
+    The same form for suites, profiles, methods and dataset ids: ``unknown suite 'tyo'; did you
+    mean 'toy'?`` or ``unknown suite 'x'; known: a, b, c``.
+    """
+    known = sorted(known)
+    close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+    if close:
+        return f"unknown {kind} {name!r}; did you mean {' or '.join(map(repr, close))}?"
+    return f"unknown {kind} {name!r}; known: {', '.join(known)}"

@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import dataclasses
 
+from benchmark.errors import unknown
+
 # The records live in the leaf module `benchmark.suite` (domains import them from there); they
 # are this module's public names too, since every caller asks `benchmark.protocol` for them.
 from benchmark.suite import (  # noqa: F401
@@ -57,16 +59,19 @@ def get(suite: str, profile: str) -> Protocol:
     """The frozen protocol of `suite` at `profile`.
 
     Raises:
-        KeyError: Unknown suite or profile, with the known ones in the message.
+        KeyError: Unknown suite or profile: the closest known one, else the known ones.
     """
     from benchmark import envs
 
     known = suites()
-    if suite not in known or profile not in known[suite].profiles:
-        raise KeyError(
-            f"no protocol for suite={suite!r} profile={profile!r}; "
-            f"suites {tuple(sorted(known))}, profiles {PROFILES}"
-        )
+    if suite not in known:
+        raise KeyError(unknown("suite", suite, known))
+    if profile not in known[suite].profiles:
+        why = unknown("profile", profile, known[suite].profiles)
+        if profile in PROFILES:  # a profile, but not one this suite has
+            why = f"suite {suite!r} has no profile {profile!r}; its profiles: " + ", ".join(
+                known[suite].profiles)
+        raise KeyError(why)
     s = known[suite]
     domain = envs.get(s.domain)
     settings = dataclasses.asdict(s.profiles[profile])

@@ -65,7 +65,7 @@ def test_invalid_protocols_rejected():
         dataclasses.replace(p, scored_checkpoints=5)
     with pytest.raises(ValueError, match="profile"):
         dataclasses.replace(p, profile="fast")
-    with pytest.raises(KeyError, match="suites"):
+    with pytest.raises(KeyError, match="unknown suite .antmaze.; did you mean .antmaze-large."):
         protocol.get("antmaze", "cpu")
 
 

@@ -39,7 +39,7 @@ def test_it_is_the_protocols_env_and_the_view_a_method_gets():
 
 
 @pytest.mark.parametrize("kwargs, error, says", [
-    ({"suite": "nope"}, KeyError, "no protocol for suite='nope'"),
+    ({"suite": "nope"}, KeyError, "unknown suite 'nope'"),
     ({"suite": "toy", "task": "up"}, ValueError, "unknown task 'up' of suite 'toy'"),
     ({"suite": "toy", "view": "rewards"}, ValueError, "unknown view 'rewards'"),
 ])

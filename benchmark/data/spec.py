@@ -6,7 +6,6 @@ silently change the data.
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import re
 import tomllib
@@ -18,7 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from benchmark import paths
 from benchmark.data.episode import Behaviour
-from benchmark.errors import DatasetError
+from benchmark.errors import DatasetError, unknown
 
 ID_PATTERN = re.compile(r"^[a-z0-9][a-z0-9_-]*/[a-z0-9][a-z0-9_-]*-v[0-9]+$")
 
@@ -119,12 +118,7 @@ def get_spec(dataset_id: str) -> DatasetSpec:
     """
     path = datasets_root() / dataset_id / "spec.toml"
     if not ID_PATTERN.match(dataset_id) or not path.is_file():
-        known = available_ids()
-        close = difflib.get_close_matches(dataset_id, known, n=3, cutoff=0.5)
-        hint = (
-            f"; did you mean {', '.join(close)}?" if close else f"; known ids: {', '.join(known)}"
-        )
-        raise DatasetError(f"unknown dataset id {dataset_id!r}{hint}")
+        raise DatasetError(unknown("dataset id", dataset_id, available_ids()))
     try:
         raw = tomllib.loads(path.read_text())
         spec = DatasetSpec.model_validate(raw)

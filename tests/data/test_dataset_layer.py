@@ -166,7 +166,7 @@ def test_not_mcap_file_is_refused(tmp_path):
 
 
 def test_unknown_id_suggests_close_ids(fake_datasets):
-    with pytest.raises(DatasetError, match="did you mean fake/tiny-v1"):
+    with pytest.raises(DatasetError, match="did you mean 'fake/tiny-v1'"):
         load("fake/tiny-v2")
 
 
@@ -352,7 +352,7 @@ def test_cli_reports_errors_cleanly(fake_datasets):
     from benchmark.cli import app
 
     result = CliRunner().invoke(app, ["datasets", "verify", "fake/tiny-v9"])
-    assert result.exit_code == 2 and "did you mean fake/tiny-v1" in result.output
+    assert result.exit_code == 2 and "did you mean 'fake/tiny-v1'" in result.output
     result = CliRunner().invoke(app, ["datasets", "generate", "fake/tiny-v1"])
     assert result.exit_code == 0, result.output
     result = CliRunner().invoke(app, ["datasets", "verify", "fake/tiny-v1"])

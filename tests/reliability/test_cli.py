@@ -18,9 +18,11 @@ import pytest  # noqa: E402
 
 
 @pytest.mark.parametrize("argv, says", [
-    (["run", "--profile", "smoke", "--suite", "nope"], "no protocol for suite='nope'"),
-    (["run", "--profile", "smok", "--suite", "toy"], "profile='smok'"),
-    (["run", "--profile", "smoke", "--suite", "toy", "--methods", "nope"], "no method 'nope'"),
+    (["run", "--profile", "smoke", "--suite", "nope"], "unknown suite 'nope'; known: "),
+    (["run", "--profile", "smok", "--suite", "toy"], "unknown profile 'smok'; did you mean"),
+    (["run", "--profile", "smoke", "--suite", "tyo"], "unknown suite 'tyo'; did you mean 'toy'"),
+    (["run", "--profile", "smoke", "--suite", "toy", "--methods", "bcc"],
+     "unknown method 'bcc'; did you mean 'bc'?"),
     (["run", "--profile", "smoke", "--suite", "toy", "--seeds", "x"], "'x' is not an integer"),
     (["run", "--profile", "smoke", "--suite", "toy", "--seeds", "7"], "not seeds of the toy"),
     (["datasets", "info", "nope/x-v1"], "unknown dataset id 'nope/x-v1'"),
@@ -34,6 +36,15 @@ def test_a_user_error_is_a_plain_message_and_status_2(argv, says, tmp_path):
     text = " ".join((out.stdout + out.stderr).split())
     assert out.returncode == 2, text
     assert says in text and "Traceback" not in text
+
+
+def test_an_error_is_one_line_when_piped(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "benchmark.cli", "run", "--profile", "smoke",
+                          "--suite", "nope-nope-nope-nope-nope-nope-nope-nope-nope-nope",
+                          "--results", str(tmp_path)], capture_output=True, text=True,
+                         timeout=120)
+    (line,) = [ln for ln in (out.stdout + out.stderr).splitlines() if ln.startswith("error:")]
+    assert "known: antmaze-large" in line and line.rstrip().endswith("toy-tasks")
 
 
 def test_debug_shows_the_traceback():
