@@ -63,8 +63,8 @@ def datasets_list(
 ) -> None:
     """List every dataset version with its kind, size and whether it is in the cache.
 
-    On a terminal: a table. Piped or redirected: one tab-separated line per dataset with whole
-    ids (``--json``: JSON lines), for scripts.
+    On a terminal: a table. Piped or redirected: a header line of column names, then one
+    tab-separated line per dataset with whole ids (``--json``: JSON lines), for scripts.
     """
     import json
 
@@ -85,7 +85,8 @@ def datasets_list(
         for row in rows:
             typer.echo(json.dumps(row))
         return
-    if not sys.stdout.isatty():
+    if not sys.stdout.isatty():  # a header line, then one line per dataset
+        typer.echo("\t".join(rows[0]) if rows else "id")
         for r in rows:
             typer.echo("\t".join(str(r[k]) for k in r))
         return

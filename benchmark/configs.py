@@ -30,8 +30,10 @@ from typing import Any
 
 from pydantic import TypeAdapter, ValidationError
 
+from benchmark.errors import RewardlessError
 
-class ConfigFileError(ValueError):
+
+class ConfigFileError(RewardlessError, ValueError):
     """An override file with an unknown field, table or method, or a value of the wrong type."""
 
 

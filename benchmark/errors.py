@@ -10,7 +10,8 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 
-__all__ = ["CacheDirError", "DatasetError", "DownloadError", "ExportError", "RewardlessError"]
+__all__ = ["CacheDirError", "DatasetError", "DownloadError", "ExportError", "RewardlessError",
+           "unknown"]
 
 
 class RewardlessError(Exception):

@@ -24,6 +24,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 from benchmark import envs, numerics, paths
 from benchmark import protocol as protocol_mod
 from benchmark.configs import to_dict as config_to_dict
+from benchmark.errors import RewardlessError
 from benchmark.files import UnreadableFile, read_json, write_atomic
 
 SCHEMA_VERSION = 1
@@ -36,7 +37,7 @@ RESULTS_ROOT = paths.results_root()
 SCHEMA_FILE = paths.PACKAGE_PARENT / "leaderboard" / f"result-v{SCHEMA_VERSION}.schema.json"
 
 
-class ResultError(ValueError):
+class ResultError(RewardlessError, ValueError):
     """A result file is malformed, of an unknown version, or inconsistent with its protocol."""
 
 

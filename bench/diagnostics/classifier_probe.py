@@ -39,6 +39,7 @@ sys.path.insert(0, str(ROOT))
 
 from benchmark.data import load  # noqa: E402
 from benchmark.files import write_atomic  # noqa: E402
+from benchmark.runner import checkpoints  # noqa: E402
 from benchmark.runner.loop import setup  # noqa: E402
 from benchmark.runner.plan import plan, share_training  # noqa: E402
 
@@ -53,7 +54,7 @@ def main() -> None:
     args = ap.parse_args()
     head = json.loads(args.curve.read_text().splitlines()[0])
     profile, suite, method, task, seed = _parse_run(head["run"])
-    state = torch.load(args.curve.with_suffix(".pt"), weights_only=False)
+    state = checkpoints.load(args.curve.with_suffix(".pt"))
     runs = share_training(plan(profile, [suite], [method], seeds=[seed], tasks=[task]))
     (spec,) = [r for r in runs if r.task in (None, task) or task in r.covers]
     s = setup(spec, overrides=head.get("overrides") or None)

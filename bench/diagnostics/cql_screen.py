@@ -72,6 +72,7 @@ sys.path.insert(0, str(CODE))
 from benchmark import protocol as protocol_mod  # noqa: E402
 from benchmark.agent import AgentSpec, config_to_dict, load_method, run_config  # noqa: E402
 from benchmark.evaluate import evaluate_protocol, make_env  # noqa: E402
+from benchmark.runner import checkpoints  # noqa: E402
 from benchmark.runner.loop import load_data  # noqa: E402
 
 DATA_DIR = ROOT / "docs" / "diagnostics" / "data"
@@ -259,7 +260,7 @@ def run_one(entry: dict) -> None:
     ckpt = CKPT_DIR / f"{name}.pt"
     step, elapsed = 0, 0.0
     if ckpt.exists():
-        state = torch.load(ckpt, weights_only=False)
+        state = checkpoints.load(ckpt)
         if critic:
             _add_new_default_fields(state["agent"], cfg.cql)
         agent.load_state_dict(state["agent"])
@@ -303,11 +304,10 @@ def run_one(entry: dict) -> None:
                        "rate": {t: float(np.mean([o.success for o in outs]))
                                 for t, outs in outcomes.items()},
                        "eval_s": time.perf_counter() - t1})
-        CKPT_DIR.mkdir(parents=True, exist_ok=True)
-        torch.save({"agent": agent.state_dict(), "np_rng": rng.bit_generator.state,
-                    "torch_rng": torch.get_rng_state(), "py_random": random.getstate(),
-                    "step": step, "elapsed": elapsed}, ckpt.with_suffix(".tmp"))
-        ckpt.with_suffix(".tmp").replace(ckpt)
+        checkpoints.save(ckpt, {"agent": agent.state_dict(), "np_rng": rng.bit_generator.state,
+                                "torch_rng": torch.get_rng_state(),
+                                "py_random": random.getstate(), "step": step,
+                                "elapsed": elapsed})
         if stop_file.exists():
             log.write({"event": "stopped", "name": name, "step": step})
             return

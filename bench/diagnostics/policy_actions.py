@@ -37,6 +37,7 @@ from benchmark.agent import AgentSpec, load_method, run_config  # noqa: E402
 from benchmark.data import load, views  # noqa: E402
 from benchmark.evaluate import make_env  # noqa: E402
 from benchmark.provenance import code_version, hardware  # noqa: E402
+from benchmark.runner import checkpoints  # noqa: E402
 from benchmark.runner.loop import load_data  # noqa: E402
 
 HARD = ("door-open", "door-close", "drawer-open")
@@ -53,7 +54,7 @@ def load_agent(method: str, checkpoint: Path) -> tuple[object, int]:
     """The checkpoint's agent (a `cql_screen.py` or runner checkpoint) and its step."""
     p = protocol_mod.get("doordrawer", "cpu")
     m = load_method(method)
-    state = torch.load(checkpoint, weights_only=False)
+    state = checkpoints.load(checkpoint)
     base = run_config(m, "doordrawer", "cpu")
     # The learner's own settings as saved (a screen overrides some: dtype, alpha, samples...).
     saved = state["agent"]["learner"]["config"]

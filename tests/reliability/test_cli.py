@@ -58,7 +58,9 @@ def test_datasets_list_gives_whole_ids_to_a_pipe_and_json():
 
     base = [sys.executable, "-m", "benchmark.cli", "datasets", "list"]
     plain = subprocess.run(base, capture_output=True, text=True, timeout=120, check=True)
-    assert [line.split("\t")[0] for line in plain.stdout.splitlines()] == available_ids()
+    header, *lines = plain.stdout.splitlines()
+    assert header.split("\t") == ["id", "kind", "domain", "episodes", "transitions", "cached"]
+    assert [line.split("\t")[0] for line in lines] == available_ids()
     js = subprocess.run([*base, "--json"], capture_output=True, text=True, timeout=120, check=True)
     import json
 
