@@ -195,9 +195,11 @@ def _download_files(dataset_id: str, reference: Manifest, folder: Path,
     """Fetch every file of `reference` not already present intact; return those that failed.
 
     A file already there is kept only when its sha256 matches; a file no mirror delivers costs
-    only itself (the others are still fetched), and the caller generates what is missing.
+    only itself (the others are still fetched), and the caller generates what is missing. A
+    mirror that stalls on one file is not asked for the others (`fetch_file`'s ``given_up``).
     """
     failed = []
+    given_up: dict[str, str] = {}
     for entry in reference.files:
         target = folder / entry.path
         if target.is_file() and target.stat().st_size == entry.bytes and (
@@ -205,7 +207,8 @@ def _download_files(dataset_id: str, reference: Manifest, folder: Path,
             continue
         try:
             fetch_file(mirror_urls(reference.mirrors, f"{dataset_id}/{entry.path}"), target,
-                       sha256=entry.sha256, size=entry.bytes, progress=on_bytes)
+                       sha256=entry.sha256, size=entry.bytes, progress=on_bytes,
+                       given_up=given_up)
         except DownloadError as exc:
             log(f"{dataset_id}: {entry.path}: {exc}")
             failed.append(entry.path)

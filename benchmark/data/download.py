@@ -19,7 +19,12 @@ Failure handling, per mirror:
 * cannot connect, other HTTP errors (404, 403, ...), a size the server announces that differs
   from the manifest's, a missing local file, an unsupported scheme: move on at once;
 * complete but wrong size or sha256: delete the partial and move on. If the attempt had resumed
-  from bytes already on disk (which may be stale), the mirror first gets one fresh try from 0.
+  from bytes already on disk (which may be stale), the mirror first gets one fresh try from 0;
+* a stall - no response headers within `HEADERS_DEADLINE_S` of connecting (one deadline for
+  connect and headers: a socket timeout bounds each read only), a body slower than the
+  low-speed limit or past `MIRROR_DEADLINE_S`, read timeouts on every attempt: move on at once,
+  and (with ``given_up``, as `benchmark.data.catalog` passes it) skip that mirror for the
+  dataset's other files, so a stalled mirror costs at most ~2 minutes per dataset.
 
 Range replies: ``206`` whose ``Content-Range`` starts at our offset is appended; ``200`` (server
 ignores ``Range``) restarts from 0; ``416`` means we may already hold the whole file, so it is
@@ -29,15 +34,18 @@ verified.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import http.client
 import os
 import re
+import socket
+import threading
 import time
 import urllib.error
 import urllib.parse
 import urllib.request
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, MutableMapping, Sequence
 from pathlib import Path
 from typing import BinaryIO
 
@@ -63,6 +71,10 @@ _RETRY_BACKOFF_MAX_S = 8.0
 LOW_SPEED_BYTES_PER_S = 10_000
 LOW_SPEED_WINDOW_S = 30.0
 MIRROR_DEADLINE_S = 3600.0
+#: From opening the connection to the end of the response's headers. A socket timeout bounds
+#: each read only, so a server that trickles its status line and headers a byte at a time would
+#: hold a download for ever; past this the connection is shut down and the mirror given up.
+HEADERS_DEADLINE_S = 60.0
 _USER_AGENT = f"rewardless/{__version__}"
 _SHA256_RE = re.compile(r"[0-9a-fA-F]{64}")
 _CONTENT_RANGE_RE = re.compile(r"bytes\s+(\d+)-(\d+)/(\d+|\*)")
@@ -74,7 +86,16 @@ class _RetryMirror(Exception):
 
 
 class _MirrorFailed(Exception):
-    """This mirror cannot deliver the file; the message says why."""
+    """This mirror cannot deliver the file; the message says why.
+
+    ``stalled``: it stopped delivering (headers or body past their deadline, slower than the
+    low-speed limit, read timeouts on every attempt), so it is given up for the other files of
+    the same dataset too (`fetch_file`'s ``given_up``).
+    """
+
+    def __init__(self, message: str, stalled: bool = False) -> None:
+        super().__init__(message)
+        self.stalled = stalled
 
 
 def sha256_file(path: Path | str) -> str:
@@ -139,6 +160,7 @@ def fetch_file(
     progress: Callable[[int], None] | None = None,
     timeout: float = 30.0,
     retries_per_mirror: int = 3,
+    given_up: MutableMapping[str, str] | None = None,
 ) -> Path:
     """Download one file from the first mirror that delivers it intact.
 
@@ -159,6 +181,11 @@ def fetch_file(
         timeout: Socket timeout in seconds for connecting and for each read.
         retries_per_mirror: Further attempts at the same mirror after a dropped connection or a
             transient HTTP error, each resuming where the last stopped (0 = one attempt).
+        given_up: Shared by the files of one dataset: mirror host (``scheme://host:port``) ->
+            why it stalled. A mirror that stalls on one file is recorded here and not asked for
+            the others, so a stalled mirror costs one file's worth of waiting per dataset: at
+            most ``max(HEADERS_DEADLINE_S, LOW_SPEED_WINDOW_S, (retries_per_mirror + 1) *
+            timeout)``, 2 minutes at the defaults.
 
     Returns:
         ``dest``.
@@ -179,10 +206,18 @@ def fetch_file(
         raise DownloadError(msg) from exc
     partial = _Partial(dest.with_name(dest.name + ".partial"), progress)
     partial.report(partial.length())  # bytes kept from an earlier run count as done
-    opener = urllib.request.build_opener()  # built per call so it sees the current proxy settings
     failures: list[tuple[str, str]] = []
     for url in urls:
-        problem = _try_mirror(opener, url, partial, sha256, size, timeout, retries_per_mirror)
+        host = _host(url)
+        if given_up is not None and host in given_up:
+            failures.append((url, f"skipped: it stalled on an earlier file ({given_up[host]})"))
+            continue
+        try:
+            problem = _try_mirror(url, partial, sha256, size, timeout, retries_per_mirror)
+        except _MirrorFailed as exc:  # stalled: given up for this dataset's other files too
+            problem = str(exc)
+            if given_up is not None and host:
+                given_up[host] = problem
         if problem is None:
             _commit(partial.path, dest)
             return dest
@@ -260,14 +295,14 @@ class _Partial:
                 now = time.monotonic()
                 if deadline is not None and now > deadline:
                     raise _MirrorFailed(f"no whole file within {MIRROR_DEADLINE_S:g} s "
-                                        f"({received} bytes in this request)")
+                                        f"({received} bytes in this request)", stalled=True)
                 window_bytes += len(chunk)
                 if now - window_start >= LOW_SPEED_WINDOW_S:
                     rate = window_bytes / (now - window_start)
                     if rate < LOW_SPEED_BYTES_PER_S:
                         raise _MirrorFailed(
                             f"too slow: {rate:.0f} bytes/s over {now - window_start:.0f} s "
-                            f"(limit {LOW_SPEED_BYTES_PER_S} bytes/s)")
+                            f"(limit {LOW_SPEED_BYTES_PER_S} bytes/s)", stalled=True)
                     window_start, window_bytes = now, 0
         if expected is not None and received < expected:
             raise _RetryMirror(f"connection closed after {received} of {expected} bytes")
@@ -295,8 +330,14 @@ def _check_arguments(
         raise ValueError(f"{dest.name}: retries_per_mirror must be >= 0, got {retries_per_mirror}")
 
 
+def _host(url: str) -> str:
+    """``scheme://netloc`` of an http(s) URL ("" for other schemes)."""
+    parts = urllib.parse.urlsplit(url)
+    return f"{parts.scheme.lower()}://{parts.netloc}" if parts.scheme.lower() in (
+        "http", "https") else ""
+
+
 def _try_mirror(
-    opener: urllib.request.OpenerDirector,
     url: str,
     partial: _Partial,
     sha256: str,
@@ -304,7 +345,11 @@ def _try_mirror(
     timeout: float,
     retries: int,
 ) -> str | None:
-    """Fetch and verify from one mirror; return None on success, else the reason it failed."""
+    """Fetch and verify from one mirror; return None on success, else the reason it failed.
+
+    Raises:
+        _MirrorFailed: Only when the mirror stalled (``stalled``), so the caller can give it up.
+    """
     scheme = urllib.parse.urlsplit(url).scheme.lower()
     if scheme not in _SCHEMES:
         return f"unsupported URL scheme {scheme + '://' if scheme else url!r}"
@@ -314,8 +359,10 @@ def _try_mirror(
             if scheme == "file":
                 _fetch_local(url, partial, size)
             else:
-                _fetch_http(opener, url, partial, size, timeout, retries)
+                _fetch_http(url, partial, size, timeout, retries)
         except _MirrorFailed as exc:
+            if exc.stalled:
+                raise
             return str(exc)
         problem = _verify(partial.path, size, sha256)
         if problem is None:
@@ -328,7 +375,6 @@ def _try_mirror(
 
 
 def _fetch_http(
-    opener: urllib.request.OpenerDirector,
     url: str,
     partial: _Partial,
     size: int | None,
@@ -349,15 +395,16 @@ def _fetch_http(
             if have > size:
                 partial.discard()
         try:
-            _http_attempt(opener, url, partial, size, timeout, deadline)
+            _http_attempt(url, partial, size, timeout, deadline)
             return
         except _RetryMirror as exc:
             last = exc
-    raise _MirrorFailed(f"{last} (gave up after {retries + 1} attempt(s))")
+    # Read timeouts on every attempt: the mirror stalls (silence, not a refusal).
+    raise _MirrorFailed(f"{last} (gave up after {retries + 1} attempt(s))",
+                        stalled=last is not None and "timed out" in str(last))
 
 
 def _http_attempt(
-    opener: urllib.request.OpenerDirector,
     url: str,
     partial: _Partial,
     size: int | None,
@@ -369,16 +416,27 @@ def _http_attempt(
     headers = {"User-Agent": _USER_AGENT, "Accept-Encoding": "identity"}
     if offset:
         headers["Range"] = f"bytes={offset}-"
+    watch = _HeadersWatch(HEADERS_DEADLINE_S)
+    # Built per request (it sees the current proxy settings), its connections watched.
+    opener = urllib.request.build_opener(_WatchedHTTPHandler(watch), _WatchedHTTPSHandler(watch))
     try:
-        response = opener.open(urllib.request.Request(url, headers=headers), timeout=timeout)
+        with watch:
+            response = opener.open(urllib.request.Request(url, headers=headers), timeout=timeout)
     except urllib.error.HTTPError as exc:
         with exc:
             _http_error(exc, offset, partial)
         return
-    except urllib.error.URLError as exc:  # refused, unknown host, TLS failure, connect timeout
-        raise _MirrorFailed(f"cannot connect: {exc.reason}") from exc
-    except (http.client.HTTPException, OSError) as exc:  # connected, but no (complete) response
+    except (urllib.error.URLError, http.client.HTTPException, OSError) as exc:
+        if watch.fired:
+            raise _MirrorFailed(f"no response headers within {HEADERS_DEADLINE_S:g} s",
+                                stalled=True) from exc
+        if isinstance(exc, urllib.error.URLError):  # refused, unknown host, TLS, connect timeout
+            raise _MirrorFailed(f"cannot connect: {exc.reason}") from exc
+        # connected, but no (complete) response
         raise _RetryMirror(f"no response ({type(exc).__name__}: {exc})") from exc
+    if watch.fired:  # the cut connection ended the headers early: what was parsed is not them
+        response.close()
+        raise _MirrorFailed(f"no response headers within {HEADERS_DEADLINE_S:g} s", stalled=True)
     with response:
         status = response.status
         if status == 206:
@@ -404,6 +462,87 @@ def _http_attempt(
         partial.append_from(response, expected, size, deadline)
     if size is not None and (have := partial.length()) < size:
         raise _RetryMirror(f"connection closed at {have} of {size} bytes")
+
+
+class _HeadersWatch:
+    """Shuts a request's connection down if its response headers are not in by a deadline.
+
+    Armed around ``opener.open`` (a ``with`` block, which ends when the headers are parsed);
+    the connection classes below hand it their socket as soon as it is connected.
+    """
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds, self.fired = seconds, False
+        self._sock: socket.socket | None = None
+        self._lock = threading.Lock()
+        self._timer = threading.Timer(seconds, self._fire)
+        self._timer.daemon = True
+
+    def watch(self, sock: socket.socket) -> None:
+        with self._lock:
+            self._sock = sock
+            if self.fired:  # the deadline passed while connecting
+                _shut(sock)
+
+    def _fire(self) -> None:
+        with self._lock:
+            self.fired = True
+            if self._sock is not None:
+                _shut(self._sock)
+
+    def __enter__(self) -> _HeadersWatch:
+        self._timer.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._timer.cancel()
+
+
+def _shut(sock: socket.socket) -> None:
+    with contextlib.suppress(OSError):
+        sock.shutdown(socket.SHUT_RDWR)
+
+
+class _WatchedHTTPConnection(http.client.HTTPConnection):
+    def __init__(self, *args: object, watch: _HeadersWatch, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+        self._watch = watch
+
+    def connect(self) -> None:
+        super().connect()
+        self._watch.watch(self.sock)
+
+
+class _WatchedHTTPSConnection(http.client.HTTPSConnection):
+    def __init__(self, *args: object, watch: _HeadersWatch, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+        self._watch = watch
+
+    def connect(self) -> None:
+        super().connect()
+        self._watch.watch(self.sock)
+
+
+class _WatchedHTTPHandler(urllib.request.HTTPHandler):
+    def __init__(self, watch: _HeadersWatch) -> None:
+        super().__init__()
+        self._watch = watch
+
+    def http_open(self, req: urllib.request.Request) -> http.client.HTTPResponse:
+        return self.do_open(functools.partial(_WatchedHTTPConnection, watch=self._watch), req)
+
+
+class _WatchedHTTPSHandler(urllib.request.HTTPSHandler):
+    def __init__(self, watch: _HeadersWatch) -> None:
+        super().__init__()
+        self._watch = watch
+
+    def https_open(self, req: urllib.request.Request) -> http.client.HTTPResponse:
+        kwargs = {"context": self._context}  # as HTTPSHandler.https_open passes them
+        if getattr(self, "_check_hostname", None) is not None:
+            kwargs["check_hostname"] = self._check_hostname
+        return self.do_open(functools.partial(_WatchedHTTPSConnection, watch=self._watch), req,
+                            **kwargs)
 
 
 def _http_error(exc: urllib.error.HTTPError, offset: int, partial: _Partial) -> None:

@@ -10,6 +10,7 @@ import ssl
 import struct
 import subprocess
 import threading
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -702,3 +703,44 @@ def test_an_html_page_alone_fails_naming_the_file_and_keeps_nothing(serve, tmp_p
     assert not (tmp_path / "f.bin").exists()
     partial = tmp_path / "f.bin.partial"
     assert not partial.exists() or PORTAL not in partial.read_bytes()
+
+
+def trickles_headers(handler: BaseHTTPRequestHandler, mirror: Mirror, n: int) -> None:
+    """A status line, then one header byte every 0.1 s, each well within the socket timeout."""
+    try:
+        handler.wfile.write(b"HTTP/1.1 200 OK\r\n")
+        for _ in range(300):  # bounded: 30 s at most, far past the deadline the test sets
+            if mirror.release.is_set():
+                return
+            handler.wfile.write(b"X")
+            handler.wfile.flush()
+            time.sleep(0.1)
+    except OSError:
+        return
+
+
+def test_a_mirror_trickling_its_headers_is_given_up_by_one_deadline(serve, tmp_path, monkeypatch):
+    monkeypatch.setattr(download, "HEADERS_DEADLINE_S", 0.5)
+    slow, fast = serve(trickles_headers), serve(good)
+    t0 = time.monotonic()
+    dest = fetch_file([slow.url, fast.url], tmp_path / "f.bin", sha256=SHA, size=len(PAYLOAD),
+                      timeout=5.0)
+    assert dest.read_bytes() == PAYLOAD
+    assert time.monotonic() - t0 < 4.0  # not the 5 s socket timeout, nor the trickle's 30 s
+    assert len(slow.requests) == 1  # a stall is not retried
+
+
+def test_a_stalled_mirror_is_not_asked_again_for_the_same_datasets_files(
+        serve, tmp_path, monkeypatch):
+    monkeypatch.setattr(download, "HEADERS_DEADLINE_S", 0.5)
+    slow, fast = serve(trickles_headers), serve(good)
+    given_up: dict[str, str] = {}
+    for name in ("a.bin", "b.bin", "c.bin"):
+        fetch_file([slow.url, fast.url], tmp_path / name, sha256=SHA, size=len(PAYLOAD),
+                   timeout=5.0, given_up=given_up)
+    assert len(slow.requests) == 1 and len(fast.requests) == 3
+    assert list(given_up) == [f"http://127.0.0.1:{slow.port}"]
+    assert "no response headers within 0.5 s" in given_up[f"http://127.0.0.1:{slow.port}"]
+    with pytest.raises(DownloadError, match="skipped: it stalled on an earlier file"):
+        fetch_file([slow.url], tmp_path / "d.bin", sha256=SHA, size=len(PAYLOAD),
+                   given_up=given_up)
