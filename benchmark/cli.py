@@ -32,6 +32,8 @@ leaderboard_app = typer.Typer(help="Build the static leaderboard site.", no_args
 app.add_typer(leaderboard_app, name="leaderboard")
 submit_app = typer.Typer(help="Check and add outside submissions.", no_args_is_help=True)
 app.add_typer(submit_app, name="submit")
+results_app = typer.Typer(help="Check result files.", no_args_is_help=True)
+app.add_typer(results_app, name="results")
 app.add_typer(regression_app, name="regression")
 
 
@@ -404,6 +406,42 @@ def submit_check(
     Each problem is one line naming its file; exit status 2 if there is any.
     """
     _report_bundle(path)
+
+
+@results_app.command("check")
+def results_check(
+    paths_: Annotated[list[Path] | None, typer.Argument(
+        metavar="[PATH]...", help="Result files or folders of them (seed*.json, searched "
+                                  "below); default: the results root.")] = None,
+) -> None:
+    """Check result files as the tables do: each file's problems, one line each.
+
+    A file is current when it validates, its protocol, config, method source and numerics are
+    today's, and its datasets' content ids are their committed references' (`results.check`).
+    Exit status 1 if any file has a problem (stale files included), 0 when all are current.
+    """
+    from benchmark import paths
+    from benchmark.results import check_file
+
+    targets = paths_ or [paths.results_root()]
+    files: list[Path] = []
+    for target in targets:
+        if target.is_dir():
+            files += sorted(target.rglob("seed*.json"))
+        elif target.is_file():
+            files.append(target)
+        else:
+            raise FileNotFoundError(f"{target}: no such file or folder")
+    bad = 0
+    for path in files:
+        _, problems = check_file(path)
+        if problems:
+            bad += 1
+            typer.echo(f"{path}: " + "; ".join(map(str, problems)))
+    typer.echo(f"{len(files)} result file(s), {len(files) - bad} current, {bad} with problems",
+               err=True)
+    if bad:
+        raise typer.Exit(1)
 
 
 @submit_app.command("add")

@@ -60,15 +60,38 @@ def _verify_file(path: Path, report: VerifyReport) -> VerifyReport:
                                        path.parent)
         if report.problems:
             return report
-    else:
-        report.notes.append(f"{path}: no {MANIFEST_NAME} beside it; its sha256 is not checked")
     try:
         check_integrity(path)
         shard = read_shard(path, oracle=True, dataset_id=manifest.id if manifest else None)
         report.notes.append(f"{path}: {len(shard.episodes)} episodes, readable")
     except DatasetError as exc:
         report.problems.append(str(exc))
+        return report
+    if manifest is None:  # a lone file: held against the committed reference of its dataset
+        _against_reference(path, shard.metadata.get("dataset_id"), report)
     return report
+
+
+def _against_reference(path: Path, dataset_id: str | None, report: VerifyReport) -> None:
+    """A shard without a manifest beside it, compared with its dataset's committed reference."""
+    reference = reference_manifest(dataset_id) if dataset_id else None
+    if reference is None:
+        report.notes.append(f"{path}: no {MANIFEST_NAME} beside it and no committed reference "
+                            f"for {dataset_id or 'its (unnamed) dataset'}; sha256 not checked")
+        return
+    entry = next((f for f in reference.files if f.path == path.name), None)
+    if entry is None:
+        report.problems.append(f"{path}: not a file of {dataset_id}'s committed reference "
+                               f"(datasets/{dataset_id}/{MANIFEST_NAME})")
+        return
+    got = sha256_file(path)
+    if got == entry.sha256:
+        report.notes.append(f"{path}: byte-identical to {dataset_id}'s committed reference")
+    else:
+        report.problems.append(
+            f"{path}: sha256 {got[:12]} differs from {dataset_id}'s committed reference "
+            f"{entry.sha256[:12]} (datasets/{dataset_id}/{MANIFEST_NAME}); a regenerated shard "
+            "is checked as part of its dataset, with its manifest beside it")
 
 
 def verify(target: str | Path, *, root: Path | None = None) -> VerifyReport:

@@ -113,3 +113,22 @@ def test_help_starts_without_the_heavy_modules():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=60, check=True).stdout.strip().splitlines()
     assert out[-1] == "loaded:", f"--help imported {out[-1]}"
+
+
+def test_results_check_names_each_problem_file_and_exits_1(tmp_path):
+    from benchmark.runner import execute, plan
+
+    (spec,) = plan("smoke", ["toy"], ["random"], seeds=[0])
+    execute([spec], results_root=tmp_path, work_root=tmp_path / "w", show_progress=False,
+            threads=1)
+    base = [sys.executable, "-m", "benchmark.cli", "results", "check"]
+    ok = subprocess.run([*base, str(tmp_path / "smoke")], capture_output=True, text=True,
+                        timeout=120)
+    assert ok.returncode == 0 and "1 current, 0 with problems" in ok.stderr
+    bad = tmp_path / "smoke" / "toy" / "random" / "seed1.json"
+    bad.write_text("{")
+    out = subprocess.run([*base, str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 1
+    (line,) = out.stdout.splitlines()
+    assert line.startswith(f"{bad}: ") and "not JSON" in line
+    assert "2 result file(s), 1 current, 1 with problems" in out.stderr
