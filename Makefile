@@ -49,5 +49,8 @@ tables:  ## render every table from existing results only (seconds)
 site:  ## build the static leaderboard site (leaderboard/site/) from results and submissions
 	$(PY) -m benchmark.cli leaderboard build
 
-reproduce-tables:  ## retrain every table's runs at PROFILE into runs/reproduce/, render, compare with the committed
-	$(PY) -m benchmark.cli reproduce --profile $(PROFILE) --workers $(WORKERS)
+# The main job. Without PROFILE on the command line: the quick slice of the committed cpu
+# results (door/drawer BC and Random, seed 0: real numbers in ~15 min on 2 cores); with
+# PROFILE=smoke|cpu|paper: every cell the paper tables need at that profile.
+reproduce-tables:  ## retrain a slice of the committed cpu results (or every cell at PROFILE=...) into runs/reproduce/, compare cell by cell
+	$(PY) -m benchmark.cli reproduce $(if $(filter command line environment,$(origin PROFILE)),--profile $(PROFILE),--quick) --workers $(WORKERS)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -49,11 +49,21 @@ def _pin(threads: int) -> None:
 
 
 class _Tracker:
-    """Done / running / left counts and an ETA from the mean run time so far."""
+    """Done / running / left counts and one ETA that falls as the work gets done.
 
-    def __init__(self, total: int, workers: int, show: bool) -> None:
+    The ETA is the work still to do divided among the workers: each run not started counts its
+    estimate (`estimates`, the median wall time of its method's finished runs, when the caller
+    has one; else the mean duration of the runs finished here), each running one what is left
+    of its estimate. Before anything finishes and without estimates it is "?".
+    """
+
+    def __init__(self, total: int, workers: int, show: bool,
+                 estimates: Mapping[str, float] | None = None, keys: Sequence[str] = ()) -> None:
         self.total, self.workers, self.done, self.running = total, workers, 0, 0
         self.durations: list[float] = []
+        self.estimates = dict(estimates or {})
+        self.waiting = list(keys)  # not started yet, in plan order
+        self.started: dict[str, float] = {}
         self.progress = Progress(
             TextColumn("[bold]runs"), BarColumn(), TextColumn("{task.description}"),
             TimeElapsedColumn(), disable=not show, transient=False,
@@ -62,6 +72,17 @@ class _Tracker:
         self.plain = show and not self.progress.console.is_terminal
         self._said = 0
         self.task = self.progress.add_task("", total=total)
+
+    def start(self, key: str) -> None:
+        """`key` started now."""
+        self.started[key] = time.perf_counter()
+        if key in self.waiting:
+            self.waiting.remove(key)
+
+    def skip(self, key: str) -> None:
+        """`key` will not start (held back by `admit`)."""
+        if key in self.waiting:
+            self.waiting.remove(key)
 
     def finish(self, key: str, started: float, result: Callable[[], Any], out: list,
                failures: list[tuple[str, str]]) -> None:
@@ -72,15 +93,31 @@ class _Tracker:
             text = str(err) if isinstance(err, _RunError) else f"{type(err).__name__}: {err}"
             failures.append((key, text))
         self.durations.append(time.perf_counter() - started)
+        self.started.pop(key, None)
         self.done += 1
+
+    def eta_seconds(self) -> float | None:
+        """Seconds of work left per worker, or None with nothing to go by."""
+        mean = sum(self.durations) / len(self.durations) if self.durations else None
+
+        def estimate(key: str) -> float | None:
+            return self.estimates.get(key, mean)
+
+        now, left = time.perf_counter(), 0.0
+        for key in self.waiting:
+            if (e := estimate(key)) is None:
+                return None
+            left += e
+        for key, t0 in self.started.items():
+            if (e := estimate(key)) is None:
+                return None
+            left += max(0.0, e - (now - t0))
+        return left / max(1, self.workers)
 
     def update(self) -> None:
         left = self.total - self.done - self.running
-        eta = "?"
-        if self.durations:
-            mean = sum(self.durations) / len(self.durations)
-            remaining = (self.total - self.done) * mean / max(1, self.workers)
-            eta = time.strftime("%H:%M:%S", time.gmtime(remaining))
+        seconds = self.eta_seconds()
+        eta = "?" if seconds is None else time.strftime("%H:%M:%S", time.gmtime(seconds))
         description = f"done {self.done}  running {self.running}  left {left}  ETA {eta}"
         self.progress.update(self.task, completed=self.done, description=description)
         if self.plain and self.done > self._said:
@@ -95,8 +132,9 @@ Admit = Callable[[RunSpec], "str | None"]
 class _Queue:
     """The runs still to start, in plan order; `admit` may hold a run back (then it is skipped)."""
 
-    def __init__(self, todo: Sequence[RunSpec], admit: Admit | None) -> None:
-        self.todo, self.admit = list(todo), admit
+    def __init__(self, todo: Sequence[RunSpec], admit: Admit | None,
+                 tracker: _Tracker | None = None) -> None:
+        self.todo, self.admit, self.tracker = list(todo), admit, tracker
         self.skipped: list[tuple[str, str]] = []
 
     def next(self) -> RunSpec | None:
@@ -107,6 +145,8 @@ class _Queue:
             if why is None:
                 return spec
             self.skipped.append((spec.key, why))
+            if self.tracker is not None:
+                self.tracker.skip(spec.key)
             print(f"{spec.key}: not started: {why}", file=sys.stderr, flush=True)
         return None
 
@@ -122,6 +162,7 @@ def execute(
     threads: int | None = None,
     device: str = "cpu",
     admit: Admit | None = None,
+    estimates: Mapping[str, float] | None = None,
 ) -> list[Path]:
     """Run every pending run of `runs`; return the result paths written.
 
@@ -138,6 +179,8 @@ def execute(
         admit: Asked as each run is about to start (a slot just freed): None starts it, a
             reason skips it (printed; `deadline_gate`). Runs start one by one, never all queued
             at once, so the answer is given at the time the run would really start.
+        estimates: Seconds each run (by key) is expected to take, for an ETA that falls
+            (`_Tracker`); runs without one count the mean of those finished so far.
     """
     todo = share_training(pending(runs, results_root))
     if not todo:
@@ -148,8 +191,8 @@ def execute(
                             threads, device, admit)
     threads = threads or threads_per_worker(workers)
     slots = max(1, workers)
-    tracker = _Tracker(len(todo), slots, show_progress)
-    queue = _Queue(todo, admit)
+    tracker = _Tracker(len(todo), slots, show_progress, estimates, [r.key for r in todo])
+    queue = _Queue(todo, admit, tracker)
     out: list[Path] = []
     failures: list[tuple[str, str]] = []
     started: dict[str, float] = {}
@@ -160,6 +203,7 @@ def execute(
                 procs.start(spec.key, execute_mod.run, spec, results_root, work_root, threads,
                             device)
                 started[spec.key] = time.perf_counter()
+                tracker.start(spec.key)
 
         fill()
         while procs.running:

@@ -63,11 +63,12 @@ def _seeds(values: list[str] | None) -> list[int] | None:
     return [int(v) for v in values]
 
 
-def _time_left(runs: list, todo: list, results: Path, workers: int) -> str:
+def _time_left(runs: list, todo: list, results: Path, workers: int,
+               reference: Path | None = None) -> str:
     """``": ~N run-hours ..."`` for the plan summary, from its finished runs; "" without any."""
     from benchmark.runner.plan import remaining_seconds
 
-    seconds, unknown = remaining_seconds(runs, todo, results) if todo else (0.0, 0)
+    seconds, unknown = remaining_seconds(runs, todo, results, reference) if todo else (0.0, 0)
     if not seconds:
         return ""
     hours = seconds / 3600
@@ -124,6 +125,9 @@ def run(
         help="Start no run that cannot end by then, by the median wall time of its method's "
              "finished runs: a UTC clock time (HH:MM, the next one), an ISO date-time, or "
              "minutes from now (90 or 90m).")] = None,
+    estimates_from: Annotated[Path | None, typer.Option(
+        hidden=True, help="Results whose wall times estimate these runs (a reproduction's "
+                          "reference).")] = None,
 ) -> None:
     """Plan the runs and execute the missing ones (finished runs are skipped, others resume).
 
@@ -145,7 +149,7 @@ def run(
     results = _results_root(results, runs)
     todo = pending(runs, results)
     typer.echo(f"{len(runs)} runs planned, {len(runs) - len(todo)} done, {len(todo)} to run"
-               + _time_left(runs, todo, results, 1 if ray else workers))
+               + _time_left(runs, todo, results, 1 if ray else workers, estimates_from))
     old = replaced(todo, results)
     if old and not force:
         for r, problems in old:
@@ -169,8 +173,11 @@ def run(
         admit = deadline_gate(runs, results, until)
     failed: RunFailures | None = None
     try:
+        from benchmark.runner.plan import run_estimates
+
         execute(todo, workers=workers, results_root=results, ray=ray, ray_address=ray_address,
-                threads=threads, device=device, admit=admit)
+                threads=threads, device=device, admit=admit,
+                estimates=run_estimates(runs, todo, results, estimates_from))
     except RunFailures as err:
         failed = err
     from benchmark.runner.plan import is_done
@@ -273,8 +280,15 @@ def reproduce(
     reference: Annotated[Path | None, typer.Option(
         help="The results to compare with; default: the committed ones (as `run`'s default).")
     ] = None,
+    quick: Annotated[bool, typer.Option(
+        "--quick", help="Retrain only the quick slice of the committed cpu results "
+                        "(benchmark.tables.compare.QUICK: door/drawer BC and Random, seed 0; "
+                        "~15 min on 2 cores) instead of every cell of --profile.")] = False,
 ) -> None:
     """Retrain every run the paper tables need at `profile`, render them, compare with ours.
+
+    ``--quick`` retrains a slice of the committed ``cpu`` results instead (the main job's
+    default, `make reproduce-tables`): real numbers, compared cell by cell, in minutes.
 
     Runs go into a results folder of their own, never the committed one; finished runs found
     there (an earlier reproduction, or an interrupted one) are reused and listed as such. The
@@ -294,12 +308,17 @@ def reproduce(
         raise ValueError(f"--results {results} is the reference results folder; a reproduction "
                          "never writes into the results it is compared with")
     tables_out = results.parent / "tables"
+    only = compare.QUICK if quick else None
+    if only is not None:
+        profile = only.profile
     committed = collect(reference, profile, strict=False)
     from benchmark.agent import methods
 
     installed = methods()  # the entry-point scan, once
     runs = []  # what the tables need, and every installed method the reference has results of
-    for s in paper_suites():
+    if only is not None:
+        runs = plan(profile, [only.suite], list(only.methods), seeds=list(only.seeds))
+    for s in paper_suites() if only is None else []:
         ms = dict.fromkeys([*table_methods(s), *sorted(m for suite, m in committed.runs
                                                         if suite == s and m in installed)])
         runs += plan(profile, [s], list(ms))
@@ -308,20 +327,23 @@ def reproduce(
         typer.echo(f"reusing {len(reused)} finished run(s) found in {results} (delete it to "
                    "retrain them): " + ", ".join(reused))
     failed = None
+    seeds = [",".join(map(str, only.seeds))] if only is not None else None
     for s in sorted({r.suite for r in runs}):
         try:
             run(profile=profile, suite=[s], methods=sorted({r.method for r in runs
                                                             if r.suite == s}),
-                seeds=None, tasks=None, workers=workers, threads=None, ray=ray,
-                ray_address=ray_address, results=results, force=False)
+                seeds=seeds, tasks=None, workers=workers, threads=None, ray=ray,
+                ray_address=ray_address, results=results, force=False,
+                estimates_from=reference)
         except Exception as err:  # render and compare what exists, then report the failure
             failed = failed or err
     try:
         tables(profile=profile, results=results, out=tables_out, curves=True)
     except typer.Exit as err:
         failed = failed or err
-    cells = compare.compare(collect(results, profile, strict=False), committed)
-    path = compare.write(cells, tables_out, profile, results, reference, reused)
+    cells = compare.compare(collect(results, profile, strict=False), committed, only)
+    path = compare.write(cells, tables_out, profile, results, reference, reused, only)
+    typer.echo(compare.lead(cells, profile, only).replace("**", ""))
     verdicts = [c.verdict for c in cells]
     typer.echo(f"compared {len(cells)} cells with {reference}: "
                + ", ".join(f"{verdicts.count(v)} {v}" for v in sorted(set(verdicts)))

@@ -232,8 +232,25 @@ def deadline_gate(runs: Sequence[RunSpec], results_root: Path, deadline: float,
     return admit
 
 
+def run_estimates(runs: Sequence[RunSpec], todo: Sequence[RunSpec], results_root: Path,
+                  reference_root: Path | None = None) -> dict[str, float]:
+    """Expected seconds of each training still to do (by key), for plans and ETAs.
+
+    The median ``wall_time_s`` of the finished runs of its profile, suite and method: those of
+    `runs` under `results_root` (the `todo` files there are stale, so not counted), or, for a
+    reproduction into an empty root, those under `reference_root` (the committed results).
+    """
+    if reference_root is not None:
+        medians = median_wall_times(runs, reference_root)
+    else:
+        medians = median_wall_times(runs, results_root, exclude=(r.key for r in todo))
+    return {r.key: medians[r.profile, r.suite, r.method] for r in share_training(todo)
+            if (r.profile, r.suite, r.method) in medians}
+
+
 def remaining_seconds(runs: Sequence[RunSpec], todo: Sequence[RunSpec],
-                      results_root: Path) -> tuple[float, int]:
+                      results_root: Path, reference_root: Path | None = None
+                      ) -> tuple[float, int]:
     """What the `todo` runs of a plan will take, by the wall times of its finished runs.
 
     Each training still to do (one per task-agnostic method and seed, `share_training`) counts
@@ -243,12 +260,7 @@ def remaining_seconds(runs: Sequence[RunSpec], todo: Sequence[RunSpec],
     Returns:
         (seconds of the trainings with an estimate, how many trainings have none to go by).
     """
-    medians = median_wall_times(runs, results_root, exclude=(r.key for r in todo))
-    seconds, unknown = 0.0, 0
-    for r in share_training(todo):
-        known = medians.get((r.profile, r.suite, r.method))
-        if known:
-            seconds += known
-        else:
-            unknown += 1
-    return seconds, unknown
+    estimates = run_estimates(runs, todo, results_root, reference_root)
+    trainings = share_training(todo)
+    return (sum(estimates.values()),
+            sum(1 for r in trainings if r.key not in estimates))

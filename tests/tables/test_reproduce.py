@@ -67,3 +67,46 @@ def test_reproduce_refuses_to_write_into_the_reference(tmp_path, monkeypatch):
                                               str(tmp_path), "--reference", str(tmp_path)])
     assert got.exit_code != 0
     assert "never writes into the results it is compared with" in str(got.exception)
+
+
+def test_the_quick_slice_retrains_its_seeds_only_and_compares_like_for_like(
+        tmp_path, monkeypatch):
+    monkeypatch.setattr(compare, "QUICK", compare.Slice("smoke", "toy", ("random", "bc"), (1,),
+                                                        "a toy slice"))
+    monkeypatch.setenv("REWARDLESS_RUNS", str(tmp_path / "runs"))
+    reference = tmp_path / "committed"
+    cli = CliRunner()
+    made = cli.invoke(runner_cli.app, ["run", "--profile", "smoke", "--suite", "toy",
+                                       "--methods", "random,bc", "--results", str(reference)])
+    assert made.exit_code == 0, made.output
+    out = tmp_path / "repro" / "results"
+    got = cli.invoke(runner_cli.app, ["reproduce", "--quick", "--results", str(out),
+                                      "--reference", str(reference), "--workers", "2"])
+    assert got.exit_code == 0, got.output
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("seed*.json")) == [
+        "smoke/toy/bc/seed1.json", "smoke/toy/random/seed1.json"]
+    text = (tmp_path / "repro" / "tables" / "smoke" / "comparison.md").read_text()
+    assert "**4 of 4 cells reproduced** within evaluation noise (4 identical)" in text
+    assert "(seeds 1) | " in text and "(seeds 0" not in text  # seed 1 against seed 1 alone
+    assert "PROFILE=cpu" in text and "4 of 4 cells reproduced" in got.output
+
+
+def test_the_eta_falls_from_the_estimates_while_runs_go():
+    from benchmark.runner.backends import _Tracker
+
+    clock = [100.0]
+    tracker = _Tracker(3, 2, False, {"a": 60.0, "b": 60.0, "c": 30.0}, ["a", "b", "c"])
+    monkey = pytest.MonkeyPatch()
+    monkey.setattr("benchmark.runner.backends.time.perf_counter", lambda: clock[0])
+    try:
+        assert tracker.eta_seconds() == 75.0  # (60 + 60 + 30) / 2 workers
+        tracker.start("a")
+        tracker.start("b")
+        clock[0] += 40
+        assert tracker.eta_seconds() == 35.0  # (20 + 20 + 30) / 2
+        tracker.finish("a", 100.0, lambda: None, [], [])
+        tracker.start("c")
+        clock[0] += 10
+        assert tracker.eta_seconds() == 15.0  # (10 + 20) / 2
+    finally:
+        monkey.undo()
