@@ -157,7 +157,7 @@ def run(
         typer.echo(f"{len(old)} existing result file(s) above would be replaced; rerun with "
                    "--force to keep them under history/ and run again", err=True)
         raise typer.Exit(2)
-    problems = fetch_datasets(profile, sorted({r.suite for r in todo}))
+    problems = fetch_datasets(profile, sorted({r.suite for r in todo}), workers)
     for problem in problems:
         typer.echo(f"dataset unavailable: {problem}", err=True)
     if problems:
@@ -252,8 +252,11 @@ def tables(
         raise typer.Exit(1)
 
 
-def fetch_datasets(profile: str, suites: list[str]) -> list[str]:
-    """Make each suite's datasets present (download or regenerate); returns the problems."""
+def fetch_datasets(profile: str, suites: list[str], workers: int = 1) -> list[str]:
+    """Make each suite's datasets present (download, or regenerate over `workers` processes).
+
+    Returns the problems, one line per dataset that could not be made present.
+    """
     from benchmark.data import get
 
     problems = []
@@ -261,7 +264,7 @@ def fetch_datasets(profile: str, suites: list[str]) -> list[str]:
         p = protocol_mod.get(suite, profile)
         for dataset_id in dict.fromkeys(filter(None, (p.dataset_id, p.success_examples_id))):
             try:
-                get(dataset_id, log=typer.echo)
+                get(dataset_id, workers=max(1, workers), log=typer.echo)
             except Exception as err:  # a missing suite must not block the others
                 problems.append(f"{dataset_id}: {type(err).__name__}: {err}")
     return problems
