@@ -106,6 +106,8 @@ tr.outside td { background: #fafafa; }
 .swatch { vertical-align: middle; margin-right: .3em; }
 code, .mono { font-family: ui-monospace, "DejaVu Sans Mono", monospace; font-size: .85em; }
 small, .muted { color: var(--muted); }
+.standings-wrap { max-width: 100%; overflow-x: auto; }
+svg.standings { max-width: 100%; height: auto; }
 """
 
 SCRIPT = """\
@@ -477,6 +479,82 @@ def scores_json(coll: Collection) -> str:
     return json.dumps(out, indent=1, sort_keys=True) + "\n"
 
 
+def standings(coll: Collection, suite: str, paper: dict) -> list[tuple[str, Cell, float | None]]:
+    """Every method of `suite` by its mean over the suite's tasks, best first, with the paper's.
+
+    (method, its average `Cell`, the published average as a fraction where a paper table
+    prints one for that method and suite, else None). Methods without a score come last.
+    """
+    _, rows = leaderboard_cells(coll, suite)
+    published: dict[str, float] = {}
+    for spec in TABLES:
+        for col in spec.columns:
+            if col.suite != suite or col.task is not None:
+                continue
+            for method, _ in spec.methods:
+                raw = paper.get(spec.id, {}).get(method, {}).get(col.key)
+                value = raw[0] if isinstance(raw, list) and raw else raw
+                if isinstance(value, (int, float)) and method not in published:
+                    published[method] = value / 100 if spec.unit == "percent" else value
+    out = [(method, cells[-1], published.get(method)) for method, cells in rows]
+    return sorted(out, key=lambda r: (r[1].ours is None, -(r[1].ours.value if r[1].ours
+                                                           else 0.0), r[0]))
+
+
+def standings_svg(coll: Collection, suite: str, rows: list[tuple[str, Cell, float | None]],
+                  kinds: dict[str, str]) -> str:
+    """Methods ranked by mean success over the suite's tasks: a dot, its interval, the paper's.
+
+    Percent everywhere; a hollow diamond marks the published value where there is one.
+    """
+    scored = [r for r in rows if r[1].ours is not None]
+    label_w, plot_w, row_h, top = 190, 420, 20, 30
+    w, h = label_w + plot_w + 170, top + row_h * max(1, len(scored)) + 26
+
+    def x(rate: float) -> float:
+        return label_w + plot_w * min(max(rate, 0.0), 1.0)
+
+    title = (f"{suite} at profile {coll.profile}: success rate (%) over the suite's tasks, mean "
+             f"over seeds, {stats.INTERVAL_METHOD}")
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" '
+             f'viewBox="0 0 {w} {h}" role="img" class="standings" data-suite="{esc(suite)}" '
+             f'aria-label="{esc(title)}"><title>{esc(title)}</title>']
+    for tick in (0, 25, 50, 75, 100):
+        parts.append(f'<line x1="{x(tick / 100):.1f}" x2="{x(tick / 100):.1f}" y1="{top - 6}" '
+                     f'y2="{h - 22}" stroke="#dddddd" stroke-width="1"/>'
+                     f'<text x="{x(tick / 100):.1f}" y="{top - 10}" text-anchor="middle" '
+                     f'font-size="10">{tick}%</text>')
+    for i, (method, c, pub) in enumerate(scored):
+        y = top + row_h * i + row_h / 2
+        ci = c.ours
+        colour = "#0072b2" if kinds.get(method) == REFERENCE else "#d55e00"
+        text = c.interval_text.replace("(no interval)", "(1 seed)")
+        parts.append(f'<g class="standing" data-method="{esc(method)}" '
+                     f'data-value="{ci.value!r}">'
+                     f'<text x="{label_w - 8}" y="{y + 4:.1f}" text-anchor="end" '
+                     f'font-size="12">{esc(method)}</text>')
+        if ci.bounded:
+            parts.append(f'<line x1="{x(ci.low):.1f}" x2="{x(ci.high):.1f}" y1="{y:.1f}" '
+                         f'y2="{y:.1f}" stroke="{colour}" stroke-width="2"/>')
+        seeds = ",".join(map(str, c.seeds))
+        tip = f"{method}: {100 * ci.value:.1f}% ({text}; seeds {seeds})"
+        parts.append(f'<circle cx="{x(ci.value):.1f}" cy="{y:.1f}" r="4" fill="{colour}">'
+                     f"<title>{esc(tip)}</title></circle>")
+        if pub is not None:
+            d, px = 5, x(pub)
+            parts.append(f'<path d="M{px:.1f},{y - d:.1f} L{px + d:.1f},{y:.1f} '
+                         f'L{px:.1f},{y + d:.1f} L{px - d:.1f},{y:.1f} Z" fill="none" '
+                         f'stroke="#333333" stroke-width="1.2" class="published">'
+                         f'<title>{esc(f"{method}, the paper: {100 * pub:.1f}%")}</title></path>')
+        few = f" ({len(c.seeds)} of {c.expected} seeds)" if c.missing_seeds else ""
+        parts.append(f'<text x="{label_w + plot_w + 8}" y="{y + 4:.1f}" font-size="11">'
+                     f"{100 * ci.value:.1f}%{esc(few)}</text></g>")
+    parts.append(f'<text x="{label_w}" y="{h - 6}" font-size="10" fill="#555555">dot: ours '
+                 "(line: its interval; none from one seed); diamond: the paper's, at its own "
+                 "setting</text></svg>")
+    return "".join(parts)
+
+
 def _index(colls: list[Collection], meta: dict[str, dict[str, str | None]]) -> str:
     body = ["<p>Offline RL without rewards: every number below is recomputed from validated "
             "result files (<code>benchmark.results.check</code>) through the score layer. "
@@ -484,12 +562,22 @@ def _index(colls: list[Collection], meta: dict[str, dict[str, str | None]]) -> s
             + "".join(f"{badge(k)} {esc(KIND_TEXT[k])}. " for k in KIND_TEXT) + "</p>"]
     if not colls:
         body.append("<p>No results yet.</p>")
-    for coll in colls:
+    paper = paper_values()
+    order = {p: i for i, p in enumerate(("cpu", "paper", "smoke", "ci"))}
+    for coll in sorted(colls, key=lambda c: order.get(c.profile, len(order))):
         profile = coll.profile
         body.append(f'<h2 id="profile-{slug(profile)}">Profile '
                     f'<span class="profile">{esc(profile)}</span></h2>')
         body.append(f"<p>{esc(PROFILE_NOTES.get(profile, ''))}</p>")
         suites = sorted({s for s, _ in coll.runs})
+        if profile != "smoke":  # who leads, by how much, how sure: before any table
+            for suite in suites:
+                kinds = {m: kind_of(coll, suite, m) for s, m in coll.runs if s == suite}
+                body.append(f'<h3><a href="{esc(slug(profile))}/{esc(slug(suite))}.html">'
+                            f"{esc(suite)}</a></h3>"
+                            f'<div class="standings-wrap">'
+                            f"{standings_svg(coll, suite, standings(coll, suite, paper), kinds)}"
+                            "</div>")
         items = []
         for suite in suites:
             kinds = [kind_of(coll, suite, m) for s, m in coll.runs if s == suite]

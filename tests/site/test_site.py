@@ -202,3 +202,40 @@ def test_in_headless_chromium(site, server, tmp_path):
     assert shot.read_bytes().startswith(b"\x89PNG")
     if os.environ.get(SCREENSHOT_VAR):
         shutil.copyfile(shot, os.environ[SCREENSHOT_VAR])
+
+
+def test_the_front_page_ranks_each_suites_methods_with_their_intervals(site):
+    import dataclasses
+
+    from benchmark.tables import site as site_mod
+
+    _, coll = site
+    rows = site_mod.standings(coll, "toy", {})
+    values = [c.ours.value for _, c, _ in rows]
+    assert values == sorted(values, reverse=True) and {m for m, _, _ in rows} == {
+        "bc", "random", OUTSIDE}
+    kinds = {m: site_mod.kind_of(coll, "toy", m) for _, m in coll.runs}
+    svg = site_mod.standings_svg(coll, "toy", rows, kinds)
+    drawn = re.findall(r'<g class="standing" data-method="([^"]+)" data-value="([^"]+)"', svg)
+    assert [m for m, _ in drawn] == [m for m, _, _ in rows]
+    assert [float(v) for _, v in drawn] == values
+    assert svg.count("<line") >= 5 + sum(c.ours.bounded for _, c, _ in rows)  # ticks + intervals
+    # On the front page of a profile that means something (not smoke), before the links.
+    page = site_mod._index([dataclasses.replace(coll, profile="ci")], {})
+    assert 'class="standings" data-suite="toy"' in page
+    assert page.index('class="standings"') < page.index("paper tables</a>")
+    assert 'class="standings"' not in site_mod._index([coll], {})  # smoke: numbers mean nothing
+
+
+def test_the_published_value_is_drawn_beside_ours(site, monkeypatch):
+    from benchmark.tables import site as site_mod
+    from benchmark.tables.specs import Column, TableSpec
+
+    _, coll = site
+    spec = TableSpec(id="t", title="", paper="-", unit="percent", methods=(("bc", "BC"),),
+                     columns=(Column("avg", "avg", "toy", None),), methods_as_rows=True)
+    monkeypatch.setattr(site_mod, "TABLES", (spec,))
+    rows = site_mod.standings(coll, "toy", {"t": {"bc": {"avg": [40.0, 5.0]}}})
+    assert dict((m, p) for m, _, p in rows) == {"bc": 0.4, "random": None, OUTSIDE: None}
+    svg = site_mod.standings_svg(coll, "toy", rows, {})
+    assert svg.count('class="published"') == 1 and "the paper: 40.0%" in svg
