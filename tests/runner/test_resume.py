@@ -18,39 +18,6 @@ HERE = Path(__file__).parent
 REPO = HERE.parent.parent
 
 
-def test_killed_run_resumes_to_identical_result(tmp_path, timeless):
-    (spec,) = plan("smoke", ["toy"], ["sleepy_method:make"], seeds=[0])
-    results, work = tmp_path / "results", tmp_path / "work"
-    ckpt = spec.result_path(work).with_suffix(".pt")
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(HERE), str(REPO)]),
-           "REWARDLESS_RUNS": str(work)}
-    cmd = [sys.executable, "-m", "benchmark.runner.cli", "run", "--profile", "smoke",
-           "--suite", "toy", "--methods", "sleepy_method:make", "--seeds", "0",
-           "--threads", "1", "--results", str(results)]
-    proc = subprocess.Popen(cmd, env=env, cwd=REPO, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, start_new_session=True)
-    try:
-        deadline = time.monotonic() + 120
-        while not ckpt.exists():
-            assert proc.poll() is None, proc.stderr.read().decode()
-            assert time.monotonic() < deadline, "no checkpoint written"
-            time.sleep(0.02)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.kill(proc.pid, signal.SIGKILL)
-    assert proc.returncode == -signal.SIGKILL
-    assert not spec.result_path(results).exists()
-    step = checkpoints.load(ckpt)["step"]
-    assert 0 < step < 40
-
-    resumed = load_result(run(spec, results, work, threads=1))
-    assert not ckpt.exists()
-    fresh = load_result(run(spec, tmp_path / "fresh", tmp_path / "fresh_work", threads=1))
-    assert timeless(resumed) == timeless(fresh)
-
-
 def _killed_mid_run(spec, results: Path, work: Path) -> Path:
     """Start `spec` in a CLI process, SIGKILL it once its first checkpoint exists."""
     ckpt = spec.result_path(work).with_suffix(".pt")
@@ -70,6 +37,20 @@ def _killed_mid_run(spec, results: Path, work: Path) -> Path:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
     return ckpt
+
+
+def test_killed_run_resumes_to_identical_result(tmp_path, timeless):
+    (spec,) = plan("smoke", ["toy"], ["sleepy_method:make"], seeds=[0])
+    results, work = tmp_path / "results", tmp_path / "work"
+    ckpt = _killed_mid_run(spec, results, work)
+    assert not spec.result_path(results).exists()
+    step = checkpoints.load(ckpt)["step"]
+    assert 0 < step < 40
+
+    resumed = load_result(run(spec, results, work, threads=1))
+    assert not ckpt.exists()
+    fresh = load_result(run(spec, tmp_path / "fresh", tmp_path / "fresh_work", threads=1))
+    assert timeless(resumed) == timeless(fresh)
 
 
 def test_a_flipped_byte_in_a_checkpoint_is_caught_and_the_run_starts_over(
