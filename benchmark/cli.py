@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -356,9 +357,11 @@ def filmstrip_command(
 def _build_site(results: Path | None, submissions: Path | None, out: Path | None) -> int:
     """Build the site; report where; 1 when some result files were left out, else 0."""
     from benchmark import paths
+    from benchmark.files import check_output_dir
     from benchmark.tables.site import build
 
     site = paths.site_root(out)
+    check_output_dir(site.parent, "the site")  # built beside it, then renamed into place
     built = build(paths.results_root(results), site, paths.submissions_root(submissions))
     typer.echo(f"wrote {len(built.files)} files; open {site / 'index.html'}")
     for path, problems in sorted(built.rejected.items()):
@@ -467,6 +470,8 @@ def submit_add(
 #: an unknown suite, profile, method or dataset, a bad seed list, a malformed file. They are shown
 #: as one plain message (exit status 2); anything else is a bug and keeps its traceback.
 USER_ERRORS = (RewardlessError, KeyError, ValueError, FileNotFoundError)
+#: A write the machine refused (exit 1, a plain message): full disk or quota, read-only, denied.
+MACHINE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM})
 
 EXIT_CODES = """Exit status: 0 done; 1 done, but some runs failed or some result files were rejected
 (each named above); 2 a user error (unknown name, bad argument, malformed file; the message says
@@ -500,6 +505,14 @@ def main(argv: list[str] | None = None) -> int:
         console.print(f"[red]error:[/red] {message}", highlight=False, soft_wrap=True)
         console.print("(rewardless ... --debug shows the traceback)", highlight=False)
         return 2
+    except OSError as exc:  # the machine: a full disk, a read-only or forbidden folder
+        if debug or exc.errno not in MACHINE_ERRNOS:
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        console.print(f"[red]error:[/red] {where}{exc.strerror} (nothing half-written is "
+                      "left; free space or choose another folder, then run again)",
+                      highlight=False, soft_wrap=True)
+        return 1
     return code if isinstance(code, int) else 0
 
 

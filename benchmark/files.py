@@ -5,10 +5,13 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import BinaryIO
+
+from benchmark.errors import RewardlessError
 
 
 def write_atomic(path: Path, data: bytes | str) -> None:
@@ -96,3 +99,33 @@ def read_json(path: Path, kind: str) -> object:
         raise UnreadableFile(f"{path}: not JSON ({err})") from None
     except RecursionError:
         raise UnreadableFile(f"{path}: nested too deeply to be a {kind} file") from None
+
+
+#: Free space a command asks of a folder before it starts writing there (results, checkpoints,
+#: tables, the site): a run's checkpoints are a few MB, a table or page a few hundred KB.
+MIN_FREE_BYTES = 256 << 20
+
+
+class OutputError(RewardlessError):
+    """A folder the suite must write into cannot take it: read-only, not a folder, or full."""
+
+
+def check_output_dir(path: Path, what: str, need: int = MIN_FREE_BYTES) -> None:
+    """Before any work: `path` exists (made if need be), takes a file, and has `need` bytes free.
+
+    Raises:
+        OutputError: Naming the folder, what was to go there and what is wrong.
+    """
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=path, prefix=".rewardless-probe.")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise OutputError(f"{path}: cannot write {what} there ({err.strerror or err})") from None
+    free = shutil.disk_usage(path).free
+    if free < need:
+        raise OutputError(f"{path}: {free / 1e6:.0f} MB free for {what}, at least "
+                          f"{need / 1e6:.0f} MB needed; free some space or point the output "
+                          "elsewhere")

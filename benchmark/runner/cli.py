@@ -140,6 +140,7 @@ def run(
     from benchmark.runner import execute, pending, plan, replaced
 
     provenance.check_device(device)  # a user error (exit 2) before any planning or data work
+    from benchmark.files import check_output_dir
     suites = _split(suite) or paper_suites()
     seed_list = _seeds(_split(seeds))
     runs = []
@@ -147,6 +148,8 @@ def run(
         ms = _split(methods) or table_methods(s)
         runs += plan(profile, [s], ms, seeds=seed_list, tasks=_split(tasks))
     results = _results_root(results, runs)
+    check_output_dir(results, "result files")  # read-only or full: said now, not hours in
+    check_output_dir(paths.runs_root(), "run checkpoints")
     todo = pending(runs, results)
     typer.echo(f"{len(runs)} runs planned, {len(runs) - len(todo)} done, {len(todo)} to run"
                + _time_left(runs, todo, results, 1 if ray else workers, estimates_from))
@@ -242,9 +245,11 @@ def tables(
     A result file that fails `benchmark.results.check` is named (stderr and ``rejected.md``) and
     left out; the other tables still render, and the command then exits with status 1.
     """
+    from benchmark.files import check_output_dir
     from benchmark.tables.render import REJECTED, render
 
     out = paths.tables_root(out)
+    check_output_dir(out, "tables")
     written = render(profile, paths.results_root(results), out, curves=curves)
     typer.echo(f"wrote {len(written)} files under {out / profile}")
     if any(p.name == REJECTED for p in written):

@@ -9,6 +9,7 @@ import numpy as np
 
 from benchmark import protocol as protocol_mod
 from benchmark import stats
+from benchmark.files import atomic_file
 from benchmark.tables.scores import Collection
 
 
@@ -45,7 +46,7 @@ def plot_suite(coll: Collection, suite: str, path: Path) -> Path:
     axes[0][-1].legend(fontsize="small")
     fig.suptitle(f"{suite} ({coll.profile}); shaded: scored checkpoints", fontsize="small")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
+    with atomic_file(path) as f:  # the whole PNG or none
+        fig.savefig(f, dpi=100, format="png")
     plt.close(fig)
     return path

@@ -22,6 +22,7 @@ from benchmark import paths, stats
 from benchmark import protocol as protocol_mod
 from benchmark.agent import load_method, methods
 from benchmark.configs import values_of
+from benchmark.files import write_atomic
 from benchmark.numerics import label as numerics_label
 from benchmark.results import RESULTS_ROOT
 from benchmark.tables.findings import FINDINGS, Comparison, Finding, compare, compare_level
@@ -474,7 +475,7 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
         md = to_markdown(title, header, rows, f"{note}\n\n{made_by}" if made_by else note)
         for ext, text in (("md", md), ("tex", to_latex(title, header, rows, note))):
             path = out_dir / f"{spec.id}.{ext}"
-            path.write_text(text)
+            write_atomic(path, text)
             written.append(path)
         index.append(md)
     for suite in sorted({s for s, _ in coll.runs}):
@@ -486,7 +487,7 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
         md = to_markdown(title, header, rows, f"{note}\n\n{made_by}" if made_by else note)
         for ext, text in (("md", md), ("tex", to_latex(title, header, rows, note))):
             path = out_dir / f"leaderboard_{suite}.{ext}"
-            path.write_text(text)
+            write_atomic(path, text)
             written.append(path)
         index.append(md)
         if curves:
@@ -494,11 +495,11 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
 
             written.append(plot_suite(coll, suite, out_dir / f"curves_{suite}.png"))
     agg = aggregates_markdown(coll)
-    (out_dir / "aggregates.md").write_text(agg + "\n")
+    write_atomic(out_dir / "aggregates.md", agg + "\n")
     written.append(out_dir / "aggregates.md")
     index.append(agg)
     found = findings_markdown(coll, paper)
-    (out_dir / "findings.md").write_text(found + "\n")
+    write_atomic(out_dir / "findings.md", found + "\n")
     written.append(out_dir / "findings.md")
     index.append(found)
     rejected = out_dir / REJECTED
@@ -506,7 +507,7 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
         lines = [f"- `{path}`: " + "; ".join(map(str, problems))
                  for path, problems in sorted(coll.rejected.items())]
         text = "\n".join(["## Rejected result files (not scored)", "", *lines, ""])
-        rejected.write_text(text)
+        write_atomic(rejected, text)
         written.append(rejected)
         index.append(text)
     else:
@@ -515,7 +516,7 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
     if strips:
         index.append("\n".join(["## Filmstrips (best and worst evaluation episode per task)", "",
                                 *(f"- [{p.stem}]({p.name})" for p in strips), ""]))
-    (out_dir / "index.md").write_text("\n".join(index) + "\n")
+    write_atomic(out_dir / "index.md", "\n".join(index) + "\n")
     written.append(out_dir / "index.md")
     # A suite without valid results any more (e.g. all stale after a protocol change) must not
     # keep its old leaderboard and curves beside the new tables.
