@@ -411,6 +411,46 @@ def submit_check(
     _report_bundle(path)
 
 
+@submit_app.command("pack")
+def submit_pack(
+    path: Annotated[Path, typer.Argument(help="The bundle: submission.toml + result files.")],
+) -> None:
+    """Copy into a bundle its runs' final agents (from the runs root) and its method's source.
+
+    With them, `submit verify` (anyone's, after `submit add`) can replay each agent's final
+    evaluation against its result (`benchmark.verify`).
+    """
+    from benchmark.verify import pack
+
+    written = pack(path)
+    typer.echo(f"{path}: {len(written)} file(s) added (agents/, source/); now `rewardless submit "
+               f"verify {path}`")
+
+
+@submit_app.command("verify")
+def submit_verify(
+    path: Annotated[Path, typer.Argument(help="A bundle or an accepted submission folder.")],
+    workers: Annotated[int, typer.Option(min=1, help="Files replayed at once.")] = 1,
+) -> None:
+    """Replay each result's final evaluation with the submitted agent and code, episode by episode.
+
+    Each file is verified, failed (why) or unverified (no agent); the outcomes go to
+    verification.json in the folder, which the site shows. Runs the submission's code: do it in
+    a sandbox. Exit status 1 if any file failed.
+    """
+    from benchmark.verify import FAILED, verify
+
+    outcomes = verify(path, workers=workers)
+    for rel, o in outcomes.items():
+        typer.echo(f"{rel}: {o['status']}" + (f": {o['detail']}" if o["status"] != "verified"
+                                               else ""))
+    counts = [o["status"] for o in outcomes.values()]
+    typer.echo(", ".join(f"{counts.count(k)} {k}" for k in sorted(set(counts))) or "no results",
+               err=True)
+    if FAILED in counts:
+        raise typer.Exit(1)
+
+
 @results_app.command("check")
 def results_check(
     paths_: Annotated[list[Path] | None, typer.Argument(

@@ -57,7 +57,7 @@ def _umask() -> int:
 
 #: The largest JSON file the suite reads, by kind (`read_json`): far above any real one (a
 #: cpu result is ~0.1 MB, the largest dataset manifest 0.06 MB), far below what hurts a build.
-JSON_LIMITS = {"result": 32 << 20, "manifest": 8 << 20}
+JSON_LIMITS = {"result": 32 << 20, "manifest": 8 << 20, "verification": 4 << 20}
 #: The largest small text file read whole (a submission's metadata).
 TEXT_LIMIT = 64 << 10
 

@@ -27,13 +27,19 @@ from pathlib import Path
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from benchmark.errors import RewardlessError
-from benchmark.files import UnreadableFile, read_text
+from benchmark.files import UnreadableFile, read_json, read_text
 from benchmark.results import check_file
 
 #: The metadata file at the top of a bundle.
 META_FILE = "submission.toml"
+#: What `benchmark.verify` found, written in the bundle (or accepted submission) folder.
+VERIFICATION_FILE = "verification.json"
+VERIFIED, FAILED, UNVERIFIED = "verified", "failed", "unverified"
 #: Files a bundle may hold besides its metadata and result files.
-EXTRA_FILES = ("README.md",)
+EXTRA_FILES = ("README.md", VERIFICATION_FILE)
+#: Folders a bundle may hold for verification (`benchmark.verify`): its runs' final agents
+#: (``.pt``) and its method's source (``.py``).
+EXTRA_TREES = {"agents": ".pt", "source": ".py"}
 
 _SHA256 = re.compile(r"^[0-9a-f]{64}$")
 _EMAIL = re.compile(r"^[^@\s<>\"']+@[^@\s<>\"']+\.[^@\s<>\"']+$")
@@ -126,6 +132,13 @@ def result_files(bundle: Path) -> list[Path]:
     return sorted(p for p in Path(bundle).rglob("seed*.json") if p.is_file())
 
 
+def extra_tree_files(bundle: Path) -> list[Path]:
+    """The bundle's verification files: agents (``agents/**.pt``), source (``source/**.py``)."""
+    return sorted(p for tree, suffix in EXTRA_TREES.items()
+                  for p in (Path(bundle) / tree).rglob(f"*{suffix}")
+                  if p.is_file() and not p.is_symlink())
+
+
 def check_bundle(bundle: Path) -> tuple[SubmissionMeta | None, list[BundleProblem]]:
     """Everything wrong with the submission bundle at `bundle`; ([]: it can be added).
 
@@ -151,7 +164,8 @@ def check_bundle(bundle: Path) -> tuple[SubmissionMeta | None, list[BundleProble
     if not files:
         problems.append(BundleProblem(".", "no result files (<profile>/<suite>/<method>/"
                                            "[<task>/]seed<k>.json)"))
-    allowed = {bundle / META_FILE, *(bundle / f for f in EXTRA_FILES), *files}
+    allowed = {bundle / META_FILE, *(bundle / f for f in EXTRA_FILES), *files,
+               *extra_tree_files(bundle)}
     links = [p for p in sorted(bundle.rglob("*")) if p.is_symlink()]
     for path in links:  # add would copy what a link points at, which may lie outside the bundle
         problems.append(BundleProblem(_rel(path, bundle), "a symbolic link: a bundle holds plain "
@@ -214,7 +228,7 @@ def add(bundle: Path, submissions_root: Path, results_root: Path | None = None) 
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=root, prefix=f".{meta.method}.", suffix=".partial"))
     try:
-        for path in [Path(bundle) / META_FILE, *result_files(bundle),
+        for path in [Path(bundle) / META_FILE, *result_files(bundle), *extra_tree_files(bundle),
                      *(Path(bundle) / f for f in EXTRA_FILES if (Path(bundle) / f).is_file())]:
             target = tmp / path.relative_to(bundle)
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -234,3 +248,18 @@ def _rel(path: Path, bundle: Path) -> str:
 def _strip(message: str, path: Path) -> str:
     """A problem message without the leading absolute path (the line already names the file)."""
     return message.replace(f"{path}: ", "")
+
+
+def verification_status(folder: Path) -> str:
+    """One word for a submission folder: verified (every file), failed (any), else unverified.
+
+    Read from its ``verification.json`` (`benchmark.verify`); none, or unreadable: unverified.
+    """
+    try:
+        files = read_json(Path(folder) / VERIFICATION_FILE, "verification").get("files", {})
+    except (OSError, UnreadableFile, AttributeError):
+        return UNVERIFIED
+    states = {v.get("status") for v in files.values() if isinstance(v, dict)}
+    if FAILED in states:
+        return FAILED
+    return VERIFIED if states == {VERIFIED} else UNVERIFIED

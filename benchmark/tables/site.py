@@ -96,6 +96,9 @@ td.none { color: var(--muted); font-style: italic; }
 .badge.reference { color: #224; border-color: #88a; background: #eef; }
 .badge.submission { color: #630; border-color: #c90; background: #fff3cc; }
 .badge.outside { color: #444; border-color: #999; background: #f4f4f4; }
+.badge.verified { color: #063; border-color: #3a7; background: #e8f7ee; }
+.badge.failed { color: #900; border-color: #c33; background: #fdeaea; }
+.badge.unverified { color: #555; border-color: #aaa; background: #f7f7f7; }
 tr.submission td { background: #fffbea; }
 tr.outside td { background: #fafafa; }
 .prov { border: 1px solid var(--line); padding: .3rem .8rem; margin: .8rem 0; }
@@ -182,6 +185,25 @@ def kind_of(coll: Collection, suite: str, method: str) -> str:
 def badge(kind: str) -> str:
     """The label shown beside a method name."""
     return f'<span class="badge {esc(kind)}" title="{esc(KIND_TEXT[kind])}">{esc(kind)}</span>'
+
+
+#: What a submission's verification word means (`benchmark.verify`), shown on hover.
+VERIFICATION_TEXT = {
+    "verified": "every result's final evaluation replayed, episode by episode, with the "
+                     "submitted agent and code (rewardless submit verify)",
+    "failed": "some result's final evaluation did not replay as recorded (see "
+                   "verification.json in the submission)",
+    "unverified": "no agents submitted, or not verified yet: the numbers are as submitted",
+}
+
+
+def verification_badge(meta: dict[str, dict[str, str | None]], method: str) -> str:
+    """The verified / failed / unverified label of a submission ("" for other methods)."""
+    state = (meta.get(method) or {}).get("verification")
+    if state is None:
+        return ""
+    return (f'<span class="badge verification {esc(state)}" data-verification="{esc(state)}" '
+            f'title="{esc(VERIFICATION_TEXT.get(state, ""))}">{esc(state)}</span>')
 
 
 def _page(title: str, profile: str | None, body: str, depth: int) -> str:
@@ -289,8 +311,9 @@ def _provenance(coll: Collection, suite: str, method: str, kind: str,
     """The runs behind every cell of (suite, method): seeds, code, data, hardware, profile."""
     runs = sorted(coll.runs[(suite, method)], key=lambda r: (r.task or "", r.seed))
     origin = "submissions/" + method if kind == SUBMISSION else "results"
+    checked = verification_badge(meta, method) if kind == SUBMISSION else ""
     out = [f'<section class="prov" id="prov-{slug(method)}">',
-           f"<h3>{esc(method)} {badge(kind)} <small>provenance, profile "
+           f"<h3>{esc(method)} {badge(kind)}{checked} <small>provenance, profile "
            f"{esc(coll.profile)}</small></h3>"]
     if kind == SUBMISSION and method in meta:
         m = meta[method]
@@ -348,7 +371,8 @@ def suite_page(coll: Collection, suite: str, meta: dict[str, dict[str, str | Non
     for method, cells in rows:
         kind = kinds[method]
         body.append(f'<tr class="{esc(kind)}" data-method="{esc(method)}">'
-                    f"<td>{esc(method)}</td><td>{badge(kind)}</td>"
+                    f"<td>{esc(method)}</td><td>{badge(kind)}"
+                    f"{verification_badge(meta, method) if kind == SUBMISSION else ''}</td>"
                     + "".join(_cell_td(c, profile, f"#prov-{slug(method)}", paper=False)
                               for c in cells) + "</tr>")
     body.append("</tbody></table>")
@@ -598,7 +622,8 @@ def _index(colls: list[Collection], meta: dict[str, dict[str, str | None]]) -> s
     if meta:
         body.append("<h2>Submissions</h2><ul>")
         for method, m in sorted(meta.items()):
-            body.append(f"<li>{esc(method)} {badge(SUBMISSION)}: {esc(m.get('description'))} "
+            body.append(f"<li>{esc(method)} {badge(SUBMISSION)}"
+                        f"{verification_badge(meta, method)}: {esc(m.get('description'))} "
                         f"<small>contact {esc(m.get('contact'))}</small></li>")
         body.append("</ul>")
     return _page("Rewardless leaderboard", None, "\n".join(body), depth=0)
@@ -615,7 +640,7 @@ def sources(results_root: Path, submissions_root: Path | None) -> list[Source]:
 
 def submission_meta(submissions_root: Path | None) -> dict[str, dict[str, str | None]]:
     """Method -> the shown fields of each accepted submission's metadata (unreadable: skipped)."""
-    from benchmark.submission import SubmissionError, load_meta
+    from benchmark.submission import SubmissionError, load_meta, verification_status
 
     out: dict[str, dict[str, str | None]] = {}
     if submissions_root is None or not Path(submissions_root).is_dir():
@@ -626,7 +651,8 @@ def submission_meta(submissions_root: Path | None) -> dict[str, dict[str, str | 
                 m = load_meta(d)
             except SubmissionError:
                 continue  # its results still show, as an outside method without metadata
-            out[m.method] = {"description": m.description, "contact": m.contact, "url": m.url}
+            out[m.method] = {"description": m.description, "contact": m.contact, "url": m.url,
+                             "verification": verification_status(d)}
     return out
 
 
