@@ -26,10 +26,10 @@ wheel-check:  ## build the wheel, install it in a fresh venv outside the checkou
 	.ci/wheel-smoke $(PY)
 
 lint:
-	$(PY) -m ruff check benchmark baselines tests bench tools
+	$(PY) -m ruff check benchmark baselines tests perf experiments tools
 
 bench:
-	$(PY) bench/run_all.py
+	$(PY) perf/run_all.py
 
 data:  ## generate (or download) and verify the door/drawer datasets
 	$(PY) -m benchmark.cli datasets get doordrawer/multitask-v1 doordrawer/multitask-tiny-v1 --workers $(WORKERS)

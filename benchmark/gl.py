@@ -5,7 +5,7 @@ needs a display, and on a headless machine (a server, CI, a container) rendering
 an opaque ``FatalError``. `choose_backend` runs when `benchmark.envs` is imported, before any
 domain imports MuJoCo: a ``MUJOCO_GL`` the user set is kept; with a display, MuJoCo's default is
 kept; otherwise ``egl`` if libEGL loads, else ``osmesa`` if libOSMesa loads (software rendering,
-slower: bench/bench_render.py measures both), else nothing is set and a warning says what to
+slower: perf/bench_render.py measures both), else nothing is set and a warning says what to
 install (`RENDERING_HELP`). A program that imports ``mujoco`` itself before ``benchmark`` must
 set ``MUJOCO_GL`` itself: the choice cannot be changed after the import.
 """

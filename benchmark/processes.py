@@ -216,7 +216,7 @@ def keep_freed_memory() -> bool:
     cpu CQL critic's (2, 3328, 256) float32 activations) every step. By default glibc serves
     blocks that large with ``mmap`` and unmaps them on free, so every step faults each page in
     again: measured on the 2-core Skylake-SP machine (1 thread, cpu CQL shape,
-    bench/profile_cql.py), ReLU's backward took 15-37 ms per update, 2-3x more page faults than
+    perf/profile_cql.py), ReLU's backward took 15-37 ms per update, 2-3x more page faults than
     with this setting, which made the update 8-20% faster there (tcmalloc via ``LD_PRELOAD`` did
     the same). Disabling ``mmap`` for large blocks and never trimming the heap keeps the pages.
     Process-wide, idempotent; a no-op (False) where the C library is not glibc.

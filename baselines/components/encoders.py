@@ -16,7 +16,7 @@ Registered here:
   tanh; DrQ-v2's orthogonal init. Pixels only: the ``state`` entry of an image observation is
   not read (the example-based paper learns from the 64x64 images). On 64x64 frames the last
   feature map is 25x25x32; one forward is ~22M multiply-adds per frame, so on one CPU thread an
-  image update costs several times a state update (bench/bench_images.py).
+  image update costs several times a state update (perf/bench_images.py).
 
 An encoder's ``forward(obs, generator=None)`` receives observations as they come in batches and
 from the env (`benchmark.agent`: arrays, or ``{image, state}`` dicts of tensors): images arrive as

@@ -39,7 +39,7 @@ changes the objective:
 - Network initialisation is PyTorch's nn.Linear default (U(-1/sqrt(fan_in), 1/sqrt(fan_in))) for
   every layer; rlkit uses fan-in init and U(-3e-3, 3e-3) for the last layer.
 
-Speed (bench/bench_cql.py): in float32 an update is GEMM-bound, and on one CPU thread this learner
+Speed (perf/bench_cql.py): in float32 an update is GEMM-bound, and on one CPU thread this learner
 and plain per-critic, per-source code both run at 70-85% of SGEMM; the fused form pays off with
 more threads (bigger matmuls, fewer parallel regions), and bfloat16 activations give ~2x.
 """
@@ -125,7 +125,7 @@ class Config:
     "float32" (the papers) or "bfloat16": the (E, B K, H) activations and the matmuls producing
     them (W_a a and the hidden layers) run in bfloat16; weights, W_s s, the last layer, Q-values
     and the optimizer stay float32. ~2.5x faster with AVX512-BF16 or AMX, 2.3-2.6x SLOWER on a
-    CPU without them (bench/bench_cql.py). Always explicit: a setting that followed the hardware
+    CPU without them (perf/bench_cql.py). Always explicit: a setting that followed the hardware
     ("auto", until 2026-12-25) made one table mix numerics (issue 44), so the numerics are part of
     the config and its hash."""
     compile: bool = False
@@ -187,7 +187,7 @@ class CriticEnsemble(nn.Module):
             h = F.relu(torch.baddbmm(b.to(dt), h.to(dt), w.to(dt)), inplace=True)
         # The H -> 1 layer as a product and a sum, not a batched matmul: bmm with one output
         # column runs at ~1 GFLOP/s on CPU (forward and weight gradient), this ~3x faster
-        # (bench/bench_cql.py); in bfloat16, low-precision products and a float32 sum, so
+        # (perf/bench_cql.py); in bfloat16, low-precision products and a float32 sum, so
         # Q-values keep float32 resolution.
         q = (h * ws[-1].transpose(1, 2).to(dt)).sum(-1, dtype=torch.float32)
         return (q + bs[-1][..., 0]).view(e, n_states, k)

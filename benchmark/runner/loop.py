@@ -120,7 +120,8 @@ class Setup:
 class Trainer:
     """One run's agent and RNGs at a step: the one training loop of the suite.
 
-    The runner (`run`), the curve tool (bench/diagnostics/curve.py) and the screens built on it
+    The runner (`run`), the curve tool (experiments/diagnostics/curve.py) and the screens built
+    on it
     all train through it: ``train_to(step)`` calls ``agent.update(agent.sample(rng))`` until the
     agent has made `step` updates and returns the mean of each logged scalar since the last
     call; ``evaluate()`` is the protocol's evaluation (`benchmark.evaluate.evaluate_protocol`);

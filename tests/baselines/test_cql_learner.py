@@ -16,7 +16,7 @@ SMALL = Config(hidden_dims=(32, 32, 32), num_samples=4)
 
 
 def _reference_module():
-    path = Path(__file__).resolve().parents[2] / "bench" / "bench_cql.py"
+    path = Path(__file__).resolve().parents[2] / "perf" / "bench_cql.py"
     spec = importlib.util.spec_from_file_location("bench_cql", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

@@ -13,7 +13,7 @@ Protocol numbers of the suite (`benchmark.protocol` has the rules every suite sh
         episodes per task each, seeds 0-2, with the cpu method configs of
         baselines/configs/doordrawer-cpu.toml (issue 11). The length was chosen from learning
         curves to 100k of No Sharing, UDS, CUDS (the cpu configs) and BC, two seeds each, by a
-        rule fixed before the second seed's curves were in (bench/diagnostics/choose_length.py
+        rule fixed before the second seed's curves were in (experiments/diagnostics/choose_length.py
         --rule; docs/diagnostics/cql-doordrawer.md): the shortest length whose final-k score
         stays within a tolerance of the score at every later length up to 20k beyond it, for
         every method and task, trying (final 3, 15 points), (final 5, 15), (final 5, 20) in

@@ -11,7 +11,7 @@ Protocol numbers of the suite (`benchmark.protocol` has the rules every suite sh
         does (46k-50k); 5 methods x 5 tasks x 3 seeds = 75 results, 63 trainings (BC trains once
         per seed). Networks and sample counts shrunk in baselines/configs/multimodal-cpu.toml
         (measured there). The length was chosen from learning curves (seed 0, to 60k, every 1k)
-        by a rule fixed before they were all in (bench/diagnostics/choose_length.py --rule
+        by a rule fixed before they were all in (experiments/diagnostics/choose_length.py --rule
         multimodal; docs/diagnostics/ceborl-multimodal.md): the shortest length whose final-5
         score stays within 15, else 20, points of the score at every later length, 10k of curve
         after it; else 50k, its deviation stated. Neither tolerance found one: CEBORL's
