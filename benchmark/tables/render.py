@@ -198,6 +198,22 @@ def to_latex(title: str, header: list[str], rows: list[list[str]], note: str) ->
     ])
 
 
+#: What a reader must know about a suite's cells at a profile beyond the numbers: where its
+#: results stand and why (issue 44). Shown under every table with a column of that suite.
+SUITE_NOTES = {
+    ("antmaze-medium", "cpu"): (
+        "AntMaze at `cpu`: the data-sharing family's 24 medium-v2 results trained their critics "
+        "in bfloat16 and are stale (only RCE's, float32, count); 4 of their 2,160 scored "
+        "episodes had succeeded. They are not rerun until a screen of No Sharing shows "
+        "learning (the rule, written before any curve: both of seeds 0 and 1 at least 20% at "
+        "one length of at most 200k updates; settings in order: no BC warm-up, then steadier "
+        "data), docs/diagnostics/antmaze.md. No setting has been screened yet, so no sweep."),
+    ("antmaze-large", "cpu"): (
+        "AntMaze large at `cpu`: not run; it follows medium's screen "
+        "(docs/diagnostics/antmaze.md)."),
+}
+
+
 def _note(spec: TableSpec, profile: str) -> str:
     unit = "success rate in %" if spec.unit == "percent" else "success rate (fraction)"
     settings = " ".join(setting(suite, profile, [m for m, _ in spec.methods])
@@ -205,7 +221,10 @@ def _note(spec: TableSpec, profile: str) -> str:
     return (f"Profile `{profile}`. Cells: ours, mean over seeds [{stats.INTERVAL_METHOD}] "
             f"(paper: {spec.paper}, as published: mean ± its 95% CI); {unit}. "
             "Scores use the final checkpoints fixed by the protocol, never the best one."
-            + (f" {settings}" if settings else ""))
+            + (f" {settings}" if settings else "")
+            + "".join(f" {SUITE_NOTES[suite, profile]}"
+                      for suite in dict.fromkeys(c.suite for c in spec.columns)
+                      if (suite, profile) in SUITE_NOTES))
 
 
 def setting(suite: str, profile: str, method_names: list[str]) -> str:
