@@ -203,8 +203,8 @@ def to_latex(title: str, header: list[str], rows: list[list[str]], note: str) ->
 SUITE_NOTES = {
     ("antmaze-medium", "cpu"): (
         "AntMaze at `cpu`: the data-sharing family's 24 medium-v2 results trained their critics "
-        "in bfloat16 and are stale (only RCE's, float32, count); 4 of their 2,160 scored "
-        "episodes had succeeded. They are not rerun until a screen of No Sharing shows "
+        "in bfloat16 and are stale (only RCE's, float32, count), and had stayed at the floor. "
+        "They are not rerun until a screen of No Sharing shows "
         "learning (the rule, written before any curve: both of seeds 0 and 1 at least 20% at "
         "one length of at most 200k updates; settings in order: no BC warm-up, then steadier "
         "data), docs/diagnostics/antmaze.md. No setting has been screened yet, so no sweep."),
