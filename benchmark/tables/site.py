@@ -17,6 +17,7 @@ folder beside `out` and renamed into place, so a reader never sees half a site.
 from __future__ import annotations
 
 import html
+import importlib.resources
 import json
 import math
 import os
@@ -69,93 +70,10 @@ PROFILE_NOTES = {
 COLOURS = ("#0072b2", "#e69f00", "#009e73", "#cc79a7", "#56b4e9", "#d55e00", "#f0e442",
            "#000000", "#882255", "#44aa99", "#999933", "#aa4499")
 
-STYLE = """\
-:root { color-scheme: light; --fg: #1b1b1b; --muted: #5a5a5a; --line: #d0d0d0; }
-body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; color: var(--fg);
-       margin: 1.5rem auto; max-width: 78rem; padding: 0 1rem; line-height: 1.4; }
-h1 { font-size: 1.5rem; } h2 { font-size: 1.2rem; margin-top: 2rem; } h3 { font-size: 1rem; }
-a { color: #0b5cad; }
-.profile { display: inline-block; padding: 0 .4em; border-radius: .3em; background: #223a5e;
-           color: #fff; font-size: .8em; font-weight: 600; }
-.warning { border-left: 4px solid #d55e00; background: #fdf0e6; padding: .4rem .8rem; }
-table { border-collapse: collapse; margin: .6rem 0; font-size: .85rem; }
-table.board, table.paper-table, .prov table { display: block; overflow-x: auto;
-                                              max-width: 100%; }
-th, td { border: 1px solid var(--line); padding: .25rem .5rem; text-align: left;
-         vertical-align: top; }
-th { background: #f2f2f2; }
-th[data-sort] { cursor: pointer; user-select: none; }
-th[data-sort]::after { content: " \\2195"; color: var(--muted); }
-th[aria-sort="ascending"]::after { content: " \\2191"; color: var(--fg); }
-th[aria-sort="descending"]::after { content: " \\2193"; color: var(--fg); }
-td.num { font-variant-numeric: tabular-nums; white-space: nowrap; }
-td.none { color: var(--muted); font-style: italic; }
-.paper { color: var(--muted); }
-.badge { display: inline-block; font-size: .75em; padding: 0 .35em; border-radius: .3em;
-         margin-left: .3em; border: 1px solid; }
-.badge.reference { color: #224; border-color: #88a; background: #eef; }
-.badge.submission { color: #630; border-color: #c90; background: #fff3cc; }
-.badge.outside { color: #444; border-color: #999; background: #f4f4f4; }
-.badge.verified { color: #063; border-color: #3a7; background: #e8f7ee; }
-.badge.failed { color: #900; border-color: #c33; background: #fdeaea; }
-.badge.unverified { color: #555; border-color: #aaa; background: #f7f7f7; }
-tr.submission td { background: #fffbea; }
-tr.outside td { background: #fafafa; }
-.prov { border: 1px solid var(--line); padding: .3rem .8rem; margin: .8rem 0; }
-.prov:target { outline: 3px solid #e69f00; }
-.curves { display: flex; flex-wrap: wrap; gap: .8rem; }
-.legend { list-style: none; padding: 0; display: flex; flex-wrap: wrap; gap: .8rem;
-          font-size: .85rem; }
-.swatch { vertical-align: middle; margin-right: .3em; }
-code, .mono { font-family: ui-monospace, "DejaVu Sans Mono", monospace; font-size: .85em; }
-small, .muted { color: var(--muted); }
-.standings-wrap { max-width: 100%; overflow-x: auto; }
-svg.standings { max-width: 100%; height: auto; }
-"""
-
-SCRIPT = """\
-"use strict";
-// Sortable tables: click (or Enter on) a header with data-sort to sort by that column.
-// Numeric columns sort by each cell's data-value; cells without one (not run) stay last.
-(function () {
-  function key(cell, kind) {
-    if (kind === "number") {
-      const v = parseFloat(cell.dataset.value);
-      return Number.isNaN(v) ? null : v;
-    }
-    return cell.textContent.trim().toLowerCase();
-  }
-  function sortBy(table, th, col) {
-    const kind = th.dataset.sort;
-    const current = th.getAttribute("aria-sort");
-    const first = kind === "number" ? "descending" : "ascending";
-    const dir = current === null ? first : (current === "ascending" ? "descending" : "ascending");
-    for (const other of table.tHead.rows[0].cells) other.removeAttribute("aria-sort");
-    th.setAttribute("aria-sort", dir);
-    const sign = dir === "ascending" ? 1 : -1;
-    const body = table.tBodies[0];
-    const rows = Array.from(body.rows).map((row, i) => ({ row, i, k: key(row.cells[col], kind) }));
-    rows.sort((a, b) => {
-      if (a.k === null || b.k === null) return (a.k === null) - (b.k === null) || a.i - b.i;
-      if (a.k < b.k) return -sign;
-      if (a.k > b.k) return sign;
-      return a.i - b.i;
-    });
-    for (const r of rows) body.appendChild(r.row);
-  }
-  for (const table of document.querySelectorAll("table.sortable")) {
-    Array.from(table.tHead.rows[0].cells).forEach((th, col) => {
-      if (!th.hasAttribute("data-sort")) return;
-      th.tabIndex = 0;
-      const go = () => sortBy(table, th, col);
-      th.addEventListener("click", go);
-      th.addEventListener("keydown", (e) => {
-        if (e.key === "Enter" || e.key === " ") { e.preventDefault(); go(); }
-      });
-    });
-  }
-})();
-"""
+#: The site's stylesheet and its table-sorting script, package data beside this module.
+ASSETS = importlib.resources.files("benchmark.tables") / "assets"
+STYLE = (ASSETS / "style.css").read_text(encoding="utf-8")
+SCRIPT = (ASSETS / "sort.js").read_text(encoding="utf-8")
 
 
 def esc(value: object) -> str:
