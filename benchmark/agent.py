@@ -359,7 +359,10 @@ def config_hash(config: Any) -> str:
 #: Config fields added after results existed, with the value that reproduces what the code did
 #: before them. The canonical form drops such a field where it holds that value, so adding it does
 #: not make every earlier result stale, while any other value (or a changed default) changes the
-#: hash as it must.
+#: hash as it must. Kept as it is on purpose (issue 46 asked): a config schema version would say
+#: the same more plainly, but bumping it changes every hash that results already record, and the
+#: names here are the learners' own fields (a method's field of one of these names with another
+#: meaning would hash its implied value away too; none has one: tests/test_configs.py).
 IMPLIED_FIELDS: dict[str, Any] = {
     "encoder": "identity",  # the observation encoder slot; every learner flattened states before
     "reward_shift": 0.0,  # CQL's reward transform (AntMaze); rewards were used as given before

@@ -138,3 +138,30 @@ def test_no_reduced_profile_pretrains_at_the_papers_scale():
             for name in pretraining:
                 steps = resolve(load_method(name), suite, profile).representation.steps
                 assert steps <= limits[profile], (name, suite, profile, steps)
+
+
+def test_every_field_named_like_an_implied_one_is_that_field():
+    """`IMPLIED_FIELDS` drop by name at any depth: each such name must mean what it says."""
+    from baselines.components.encoders import ENCODERS
+    from benchmark.agent import IMPLIED_FIELDS, config_to_dict, load_method, methods, run_config
+    from benchmark.protocol import suites
+
+    def walk(node, path):
+        for key, value in node.items():
+            if isinstance(value, dict):
+                yield from walk(value, f"{path}.{key}")
+            elif key in IMPLIED_FIELDS:
+                yield f"{path}.{key}", key, value
+
+    seen = 0
+    for name in methods():
+        m = load_method(name)
+        for suite, s in suites().items():
+            for profile in s.profiles:
+                for where, key, value in walk(config_to_dict(run_config(m, suite, profile)),
+                                              f"{name}@{suite}/{profile}"):
+                    seen += 1
+                    assert type(value) is type(IMPLIED_FIELDS[key]), where
+                    if key == "encoder":
+                        assert value in ENCODERS, where
+    assert seen > 0
