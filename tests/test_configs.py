@@ -165,3 +165,14 @@ def test_every_field_named_like_an_implied_one_is_that_field():
                     if key == "encoder":
                         assert value in ENCODERS, where
     assert seen > 0
+
+
+@pytest.mark.parametrize("profile", ["cpu", "paper"])
+def test_the_two_antmaze_suites_share_one_setting(profile):
+    import tomllib
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parents[1] / "baselines" / "configs"
+    medium, large = (tomllib.loads((folder / f"antmaze-{m}-{profile}.toml").read_text())
+                     for m in ("medium", "large"))
+    assert medium == large
