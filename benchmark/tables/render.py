@@ -68,19 +68,22 @@ def column_samples(coll: Collection, col: Column,
     return (*got, len(p.seeds))
 
 
-def _num(v: float, unit: str) -> str:
+def _num(v: float, unit: str = "percent") -> str:
+    """A success rate (a fraction) as shown: in percent, one decimal, everywhere (issue 48)."""
     if math.isnan(v):
         return "n/a"
-    return f"{100 * v:.1f}" if unit == "percent" else f"{v:.2f}"
+    return f"{100 * v:.1f}"
 
 
 def _paper(value: object, unit: str) -> str:
+    """A published value in percent; `unit` is how the paper prints it (fractions: x100)."""
     if value is None:
         return "-"
+    scale = 100.0 if unit == "fraction" else 1.0
     if isinstance(value, list):
         mean, ci = value
-        return f"{mean:.1f} ± {ci:.1f}" if unit == "percent" else f"{mean} ± {ci}"
-    return f"{value:.1f}" if unit == "percent" else f"{value:.2f}"
+        return f"{scale * mean:.1f} ± {scale * ci:.1f}"
+    return f"{scale * value:.1f}"
 
 
 @dataclass(frozen=True)
@@ -90,10 +93,10 @@ class Cell:
     Attributes:
         suite, method: Whose results fill it.
         task: The task, or None for the mean over the suite's tasks (per seed).
-        unit: The table's unit (``"fraction"`` or ``"percent"``).
+        unit: How it is shown: always ``"percent"`` (one unit on every page, issue 48).
         ours: Mean over seeds with its `stats.INTERVAL_METHOD` interval, or None.
         reason: Why `ours` is None (not run, stale, ...), else None.
-        paper: The published value as printed, or ``"-"``.
+        paper: The published value in percent (x100 where the paper prints fractions), or "-".
         seeds: The seeds that have a score for this cell (empty when `ours` is None).
         expected: The protocol's number of seeds (0 when the suite has no protocol).
     """
@@ -135,7 +138,7 @@ def cell(coll: Collection, spec: TableSpec, col: Column, method: str, paper: dic
     """The cell of `method` in column `col` of table `spec` (`paper`: `paper_values`)."""
     ref = _paper(paper.get(spec.id, {}).get(method, {}).get(col.key), spec.unit)
     got = column_samples(coll, col, method)
-    base = {"suite": col.suite, "method": method, "task": col.task, "unit": spec.unit,
+    base = {"suite": col.suite, "method": method, "task": col.task, "unit": "percent",
             "paper": ref}
     if isinstance(got, str):
         return Cell(**base, ours=None, reason=got)
@@ -215,7 +218,8 @@ SUITE_NOTES = {
 
 
 def _note(spec: TableSpec, profile: str) -> str:
-    unit = "success rate in %" if spec.unit == "percent" else "success rate (fraction)"
+    unit = "success rate in %" + (" (the paper prints fractions; its values here x100)"
+                                  if spec.unit == "fraction" else "")
     settings = " ".join(setting(suite, profile, [m for m, _ in spec.methods])
                         for suite in dict.fromkeys(c.suite for c in spec.columns))
     return (f"Profile `{profile}`. Cells: ours, mean over seeds [{stats.INTERVAL_METHOD}] "
@@ -460,7 +464,7 @@ def leaderboard_cells(coll: Collection, suite: str) -> tuple[list[str], list[Row
     """Every method with results on `suite` (papers' methods or not): tasks + average cells."""
     p = protocol_mod.get(suite, coll.profile)
     cols = [Column(t, t, suite, t) for t in p.tasks] + [Column("average", "average", suite, None)]
-    spec = TableSpec(id=f"leaderboard_{suite}", title="", paper="-", unit="fraction",
+    spec = TableSpec(id=f"leaderboard_{suite}", title="", paper="-", unit="percent",
                      methods=(), columns=tuple(cols), methods_as_rows=True)
     header = ["Method", *[c.label for c in cols]]
     rows = [(m, [cell(coll, spec, c, m, {}) for c in cols]) for s, m in sorted(coll.runs)
@@ -500,7 +504,7 @@ def render(profile: str, results_root: Path = RESULTS_ROOT, out_root: Path = TAB
     for suite in sorted({s for s, _ in coll.runs}):
         header, rows = leaderboard_grid(coll, suite)
         title = f"Leaderboard: {suite}"
-        note = (f"Profile `{profile}`. Success rate (fraction), mean over seeds "
+        note = (f"Profile `{profile}`. Success rate in %, mean over seeds "
                 f"[{stats.INTERVAL_METHOD}].")
         made_by = provenance(coll, [(su, m) for su, m in sorted(coll.runs) if su == suite])
         md = to_markdown(title, header, rows, f"{note}\n\n{made_by}" if made_by else note)

@@ -145,7 +145,8 @@ def _page(title: str, profile: str | None, body: str, depth: int) -> str:
 
 
 def _fraction(value: float) -> str:
-    return f"{value:.2f}"
+    """A success rate in percent, as every table shows one."""
+    return f"{100 * value:.1f}%"
 
 
 def _cell_td(c: Cell, profile: str, href: str | None, paper: bool) -> str:
@@ -275,7 +276,7 @@ def suite_page(coll: Collection, suite: str, meta: dict[str, dict[str, str | Non
     body = [f"<p>{esc(p.domain)} domain; {len(p.tasks)} tasks; protocol {esc(p.hash)}: "
             f"{p.train_steps} training steps, the final {p.scored_checkpoints} checkpoints "
             f"scored, {p.eval_episodes} evaluation episodes per task and checkpoint, seeds "
-            f"{esc(','.join(map(str, p.seeds)))}. Success rate (fraction), mean over seeds "
+            f"{esc(','.join(map(str, p.seeds)))}. Success rate in %, mean over seeds "
             f"[{esc(stats.INTERVAL_METHOD)}]. Click a column header to sort, a "
             "number for the runs behind it.</p>",
             "<h2>Leaderboard</h2>",
@@ -321,7 +322,8 @@ def tables_page(coll: Collection, paper: dict) -> str:
             "Scores use the final checkpoints fixed by the protocol, never the best one.</p>"]
     for spec in TABLES:
         header, rows = table_cells(coll, spec, paper)
-        unit = "success rate in %" if spec.unit == "percent" else "success rate (fraction)"
+        unit = "success rate in %" + (" (the paper prints fractions; its values here x100)"
+                                      if spec.unit == "fraction" else "")
         body.append(f'<h2 id="{slug(spec.id)}">{esc(spec.paper)}: {esc(spec.title)}</h2>')
         body.append(f'<table class="paper-table" data-table="{esc(spec.id)}"><caption>'
                     f"{esc(unit)}; profile {esc(profile)}</caption><thead><tr>"

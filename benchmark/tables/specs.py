@@ -45,7 +45,8 @@ class TableSpec:
         id: File stem and ``paper_values.toml`` section.
         title: Heading.
         paper: Which paper and table.
-        unit: ``"fraction"`` (0-1, two decimals) or ``"percent"`` (one decimal).
+        unit: How the paper prints its values: ``"fraction"`` (0-1) or ``"percent"``; every
+            table shows percent (`benchmark.tables.render`).
         methods: (registry key, display label) pairs.
         columns: The task/aggregate columns.
         methods_as_rows: True: a row per method (the example-based layout); False: a row per

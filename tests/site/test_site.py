@@ -173,7 +173,7 @@ def test_in_headless_chromium(site, server, tmp_path):
                 per_seed = [s[task] for s in seeds.values()] if task != "average" else [
                     np.mean(list(s.values())) for s in seeds.values()]
                 assert c["value"] == pytest.approx(float(np.mean(per_seed)), abs=1e-12)
-                assert c["text"].startswith(f"{np.mean(per_seed):.2f} [")
+                assert c["text"].startswith(f"{100 * np.mean(per_seed):.1f} [")
                 assert c["profile"] == "smoke"
 
         average = rows[0]["cells"].index(rows[0]["cells"][-1])

@@ -42,17 +42,17 @@ def toy_results(tmp_path_factory):
 def test_cells_that_cannot_be_filled_say_why(toy_results, tmp_path):
     render("smoke", toy_results, tmp_path, curves=False)
     eb = (tmp_path / "smoke" / "eb_table1.md").read_text()
-    assert f"{NOT_RUN} (0.11)" in eb  # BC is implemented but has no multimodal smoke results
+    assert f"{NOT_RUN} (11.0)" in eb  # BC is implemented but has no multimodal smoke results
     if "ceborl" not in methods():
-        assert f"{NOT_IMPLEMENTED} (0.63)" in eb
+        assert f"{NOT_IMPLEMENTED} (63.0)" in eb
     ds1 = (tmp_path / "smoke" / "ds_table1.md").read_text()
     assert f"{NOT_RUN} (31.5 ± 3.0)" in ds1  # antmaze-medium: a suite now, without smoke results
     assert "dataset not public (75.0 ± 3.3)" in (tmp_path / "smoke" / "ds_table2.md").read_text()
     tex = (tmp_path / "smoke" / "ds_table1.tex").read_text()
     assert r"\begin{tabular}" in tex and r"$\pm$" in tex
     board = (tmp_path / "smoke" / "leaderboard_toy.md").read_text()
-    # every episode of both seeds succeeded: 1.00, and an interval that few episodes leave wide
-    assert re.search(r"\| bc \| 1\.00 \[0\.\d\d, 1\.00\] \|", board), board
+    # every episode of both seeds succeeded: 100%, and an interval that few episodes leave wide
+    assert re.search(r"\| bc \| 100\.0 \[\d\d\.\d, 100\.0\] \|", board), board
     assert "IQM" in (tmp_path / "smoke" / "aggregates.md").read_text()
 
 
@@ -79,7 +79,7 @@ def test_malformed_result_rejected_by_name(toy_results, tmp_path):
     board = (tmp_path / "tables" / "smoke" / "leaderboard_toy.md").read_text()
     assert "| bc |" in board and "| random |" in board  # the rest still renders
     assert "[1/2 seeds]" in board  # bc's bad seed is not scored
-    assert "| bc | 1.00 (no interval) [1/2 seeds] |" in board  # one seed left: no interval
+    assert "| bc | 100.0 (no interval) [1/2 seeds] |" in board  # one seed left: no interval
 
 
 def test_tables_never_mix_profiles(toy_results, tmp_path):
