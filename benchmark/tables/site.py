@@ -35,6 +35,8 @@ from benchmark.results import Problem, RunResult, result_path
 from benchmark.tables.findings import FINDINGS, Finding
 from benchmark.tables.render import (
     AGGREGATES_NOTE,
+    NOT_RUN,
+    STALE,
     Cell,
     aggregate_rows,
     finding_rows,
@@ -149,11 +151,17 @@ def _fraction(value: float) -> str:
     return f"{100 * value:.1f}%"
 
 
+#: The reasons a cell is empty, as a page shows them (the full text on hover), so that a table
+#: of empty cells still fits a window.
+SHORT_REASONS = {STALE: "stale: rerun", NOT_RUN: "not run"}
+
+
 def _cell_td(c: Cell, profile: str, href: str | None, paper: bool) -> str:
     """A numeric ``<td>``: the interval (and the published value), linked to its provenance."""
     if c.ours is None:
-        text = esc(c.reason) + (f' <span class="paper">(paper {esc(c.paper)})</span>'
-                                if paper else "")
+        short = SHORT_REASONS.get(str(c.reason), str(c.reason))
+        text = (f'<span title="{esc(c.reason)}">{esc(short)}</span>'
+                + (f'<br><span class="paper">paper {esc(c.paper)}</span>' if paper else ""))
         return f'<td class="none" data-profile="{esc(profile)}">{text}</td>'
     seeds = ",".join(map(str, c.seeds))
     title = (f"profile {profile}; mean over seeds {seeds} of each seed's success rate over the "
@@ -164,7 +172,7 @@ def _cell_td(c: Cell, profile: str, href: str | None, paper: bool) -> str:
     if href:
         inner = f'<a href="{esc(href)}">{inner}</a>'
     if paper:
-        inner += f' <span class="paper">(paper {esc(c.paper)})</span>'
+        inner += f'<br><span class="paper">paper {esc(c.paper)}</span>'
     return (f'<td class="num" data-value="{c.ours.value!r}" data-profile="{esc(profile)}" '
             f'data-seeds="{esc(seeds)}" title="{esc(title)}">{inner}</td>')
 

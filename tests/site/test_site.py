@@ -239,3 +239,45 @@ def test_the_published_value_is_drawn_beside_ours(site, monkeypatch):
     assert dict((m, p) for m, _, p in rows) == {"bc": 0.4, "random": None, OUTSIDE: None}
     svg = site_mod.standings_svg(coll, "toy", rows, {})
     assert svg.count('class="published"') == 1 and "the paper: 40.0%" in svg
+
+
+#: Every table of the page whose content is wider than the table's box (it scrolls sideways).
+OVERFLOWING = ("Array.from(document.querySelectorAll('table')).filter(t => t.scrollWidth > "
+               "t.clientWidth + 1).map(t => t.id || t.className || t.caption?.textContent)")
+
+
+@pytest.fixture(scope="module")
+def committed_site(tmp_path_factory):
+    """The site of the committed results (the widest real tables), served on 127.0.0.1."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path_factory.mktemp("committed") / "site"
+    build(root / "leaderboard" / "results", out, None)
+    handler = functools.partial(_QuietHandler, directory=str(out))
+    httpd = ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.1},
+                              daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{httpd.server_address[1]}"
+    finally:
+        httpd.shutdown()
+        httpd.server_close()
+        thread.join(timeout=10)
+
+
+@pytest.mark.parametrize("width", [1400, 900])
+def test_pages_fit_the_window_in_headless_chromium(committed_site, tmp_path, width):
+    """Tables fit a 1400 px window; at 900 px only tables scroll, never the page (issue 48)."""
+    pages = ["index.html", "cpu/tables.html", "cpu/findings.html", "cpu/doordrawer.html",
+             "cpu/multimodal.html"]
+    with Browser(chromium_binary(), width=width, height=900) as browser:
+        for page in pages:
+            browser.goto(f"{committed_site}/{page}")
+            assert browser.errors() == [], page
+            assert browser.eval("document.documentElement.scrollWidth <= window.innerWidth"), page
+            if width >= 1400:
+                assert browser.eval(OVERFLOWING) == [], page
+        shot = browser.screenshot(tmp_path / f"tables-{width}.png")
+    assert shot.read_bytes().startswith(b"\x89PNG")
