@@ -50,7 +50,8 @@ site:  ## build the static leaderboard site (leaderboard/site/) from results and
 	$(PY) -m benchmark.cli leaderboard build
 
 # The main job. Without PROFILE on the command line: the quick slice of the committed cpu
-# results (door/drawer BC and Random, seed 0: real numbers in ~15 min on 2 cores); with
+# results (door/drawer BC and Random, seed 0: real numbers in ~6 min on 2 cores, ~10 with the
+# data's generation); with
 # PROFILE=smoke|cpu|paper: every cell the paper tables need at that profile.
 reproduce-tables:  ## retrain a slice of the committed cpu results (or every cell at PROFILE=...) into runs/reproduce/, compare cell by cell
 	$(PY) -m benchmark.cli reproduce $(if $(filter command line environment,$(origin PROFILE)),--profile $(PROFILE),--quick) --workers $(WORKERS)

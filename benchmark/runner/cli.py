@@ -291,7 +291,8 @@ def reproduce(
     quick: Annotated[bool, typer.Option(
         "--quick", help="Retrain only the quick slice of the committed cpu results "
                         "(benchmark.tables.compare.QUICK: door/drawer BC and Random, seed 0; "
-                        "~15 min on 2 cores) instead of every cell of --profile.")] = False,
+                        "~6 min on 2 cores with the data cached) instead of every cell of "
+                        "--profile.")] = False,
 ) -> None:
     """Retrain every run the paper tables need at `profile`, render them, compare with ours.
 
