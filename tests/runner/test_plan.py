@@ -25,7 +25,7 @@ def test_restrictions_and_module_factory_targets():
 
 
 def test_unknown_method_is_an_error():
-    with pytest.raises(ValueError, match="registered"):
+    with pytest.raises(ValueError, match="unknown method .no-such-method.; known: acl, bc"):
         plan("smoke", ["toy"], ["no-such-method"])
 
 
