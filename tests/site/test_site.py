@@ -1,5 +1,6 @@
 """The static site: built from the score layer only, and working in a real headless Chromium."""
 
+import contextlib
 import functools
 import json
 import os
@@ -112,10 +113,10 @@ def test_the_site_is_self_contained_reproducible_and_replaced_whole(site, result
     assert (other / "thesis.tex").read_text() == "keep me"
 
 
-@pytest.fixture
-def server(site):
-    out, _ = site
-    handler = functools.partial(_QuietHandler, directory=str(out))
+@contextlib.contextmanager
+def _serving(folder):
+    """A static server of `folder` on 127.0.0.1 for the block (its URL), stopped after it."""
+    handler = functools.partial(_QuietHandler, directory=str(folder))
     httpd = ThreadingHTTPServer(("127.0.0.1", 0), handler)
     httpd.timeout = 5
     thread = threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.1},
@@ -127,6 +128,12 @@ def server(site):
         httpd.shutdown()
         httpd.server_close()
         thread.join(timeout=10)
+
+
+@pytest.fixture
+def server(site):
+    with _serving(site[0]) as url:
+        yield url
 
 
 class _QuietHandler(SimpleHTTPRequestHandler):
@@ -254,17 +261,8 @@ def committed_site(tmp_path_factory):
     root = Path(__file__).resolve().parents[2]
     out = tmp_path_factory.mktemp("committed") / "site"
     build(root / "leaderboard" / "results", out, None)
-    handler = functools.partial(_QuietHandler, directory=str(out))
-    httpd = ThreadingHTTPServer(("127.0.0.1", 0), handler)
-    thread = threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.1},
-                              daemon=True)
-    thread.start()
-    try:
-        yield f"http://127.0.0.1:{httpd.server_address[1]}"
-    finally:
-        httpd.shutdown()
-        httpd.server_close()
-        thread.join(timeout=10)
+    with _serving(out) as url:
+        yield url
 
 
 @pytest.mark.parametrize("width", [1400, 900])
