@@ -172,6 +172,25 @@ class Method:
         """``"module:attribute"`` of the factory (what a result file records)."""
         return f"{self.make.__module__}:{self.make.__name__}"
 
+    def source_files(self) -> tuple[str, bool, list[tuple[str, Path]]] | None:
+        """The source `source_hash` hashes: (top-level name, is a package, [(relative path, file)]).
+
+        An outside method's whole top-level package (every ``.py`` under it, sorted by relative
+        path) or its lone module; None for the suite's own packages (`OWN_PACKAGES`) or a factory
+        no file holds (an interactive session). `benchmark.verify.pack` copies these files.
+        """
+        top = self.make.__module__.partition(".")[0]
+        if top in OWN_PACKAGES:
+            return None
+        module = sys.modules.get(top) or importlib.import_module(top)
+        roots = [Path(p) for p in getattr(module, "__path__", [])]
+        if roots:
+            return top, True, sorted({(f.relative_to(r).as_posix(), f) for r in roots
+                                      for f in r.rglob("*.py") if "__pycache__" not in f.parts})
+        if getattr(module, "__file__", None):
+            return top, False, [(Path(module.__file__).name, Path(module.__file__))]
+        return None
+
     @property
     def source_hash(self) -> str | None:
         """sha256 of an outside method's source, or None for the suite's own methods.
@@ -181,20 +200,11 @@ class Method:
         edit to its learner as well as to its factory makes its old results stale. The suite's
         own packages (`OWN_PACKAGES`) are pinned by the result's ``code_version`` instead.
         """
-        top = self.make.__module__.partition(".")[0]
-        if top in OWN_PACKAGES:
+        source = self.source_files()
+        if source is None:
             return None
-        module = sys.modules.get(top) or importlib.import_module(top)
-        roots = [Path(p) for p in getattr(module, "__path__", [])]
-        if roots:
-            files = sorted({(f.relative_to(r).as_posix(), f) for r in roots for f in r.rglob("*.py")
-                            if "__pycache__" not in f.parts})
-        elif getattr(module, "__file__", None):
-            files = [(Path(module.__file__).name, Path(module.__file__))]
-        else:
-            return None  # defined where no file holds it (an interactive session)
         digest = hashlib.sha256()
-        for rel, path in files:
+        for rel, path in source[2]:
             digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
         return digest.hexdigest()
 

@@ -78,7 +78,7 @@ def pack(bundle: Path, work_root: Path | None = None) -> list[Path]:
 
     bundle = Path(bundle)
     written: list[Path] = []
-    packages: set[str] = set()
+    sources: dict[str, tuple[str, bool, list[tuple[str, Path]]]] = {}
     for path in result_files(bundle):
         result = load_result(path)
         kept = final_agent_path(_spec_of(result), work_root)
@@ -90,22 +90,14 @@ def pack(bundle: Path, work_root: Path | None = None) -> list[Path]:
             dest.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(kept, dest)
             written.append(dest)
-        packages.add(load_method(result.method_target).make.__module__.partition(".")[0])
-    for top in sorted(packages):
-        module = sys.modules[top]
-        roots = [Path(p) for p in getattr(module, "__path__", [])]
-        for root in roots:
-            for f in sorted(root.rglob("*.py")):
-                if "__pycache__" in f.parts:
-                    continue
-                dest = bundle / SOURCE / top / f.relative_to(root)
-                dest.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copyfile(f, dest)
-                written.append(dest)
-        if not roots and getattr(module, "__file__", None):  # a lone module
-            dest = bundle / SOURCE / Path(module.__file__).name
+        source = load_method(result.method_target).source_files()  # what source_hash hashed
+        if source is not None:
+            sources[source[0]] = source
+    for top, package, files in sources.values():
+        for rel, f in files:
+            dest = bundle / SOURCE / (f"{top}/{rel}" if package else rel)
             dest.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(module.__file__, dest)
+            shutil.copyfile(f, dest)
             written.append(dest)
     return written
 
