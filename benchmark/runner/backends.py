@@ -84,7 +84,7 @@ class _Tracker:
         if key in self.waiting:
             self.waiting.remove(key)
 
-    def finish(self, key: str, started: float, result: Callable[[], Any], out: list,
+    def finish(self, key: str, result: Callable[[], Any], out: list,
                failures: list[tuple[str, str]]) -> None:
         """Collect one finished run: its result into `out`, or its error into `failures`."""
         try:
@@ -92,8 +92,7 @@ class _Tracker:
         except Exception as err:  # one failing run must not stop the others
             text = str(err) if isinstance(err, _RunError) else f"{type(err).__name__}: {err}"
             failures.append((key, text))
-        self.durations.append(time.perf_counter() - started)
-        self.started.pop(key, None)
+        self.durations.append(time.perf_counter() - self.started.pop(key))
         self.done += 1
 
     def eta_seconds(self) -> float | None:
@@ -195,14 +194,12 @@ def execute(
     queue = _Queue(todo, admit, tracker)
     out: list[Path] = []
     failures: list[tuple[str, str]] = []
-    started: dict[str, float] = {}
     with tracker.progress, FreshProcesses(slots, initializer=_pin, initargs=(threads,)) as procs:
 
         def fill() -> None:  # each run admitted at the moment it would start
             while procs.free and (spec := queue.next()) is not None:
                 procs.start(spec.key, execute_mod.run, spec, results_root, work_root, threads,
                             device)
-                started[spec.key] = time.perf_counter()
                 tracker.start(spec.key)
 
         fill()
@@ -210,8 +207,7 @@ def execute(
             tracker.running = procs.running
             tracker.update()
             for outcome in procs.wait(timeout=1.0):
-                tracker.finish(outcome.key, started[outcome.key], lambda o=outcome: _value(o),
-                               out, failures)
+                tracker.finish(outcome.key, lambda o=outcome: _value(o), out, failures)
                 if not outcome.ok:
                     _report_failure(outcome, work_root)
             fill()
@@ -277,7 +273,6 @@ def _execute_ray(todo: Sequence[RunSpec], workers: int, results_root: Path,
         remote = ray.remote(num_cpus=threads)(_run_remote)
         slots = max(1, int(cpus) // threads)
         queue = _Queue(todo, admit)
-        started: dict[Any, float] = {}
         keys: dict[Any, str] = {}
         failures: list[tuple[str, str]] = []
         tracker = _Tracker(len(todo), slots, show)
@@ -287,7 +282,8 @@ def _execute_ray(todo: Sequence[RunSpec], workers: int, results_root: Path,
         def fill() -> None:  # as many as the cluster runs at once, each admitted when it starts
             while len(refs) < slots and (spec := queue.next()) is not None:
                 ref = remote.remote(spec, results_root, work_root, threads, device)
-                started[ref], keys[ref] = time.perf_counter(), spec.key
+                keys[ref] = spec.key
+                tracker.start(spec.key)
                 refs.append(ref)
 
         with tracker.progress:
@@ -297,7 +293,7 @@ def _execute_ray(todo: Sequence[RunSpec], workers: int, results_root: Path,
                 tracker.update()
                 ready, refs[:] = ray.wait(refs, num_returns=1, timeout=1.0)
                 for r in ready:
-                    tracker.finish(keys[r], started[r], lambda r=r: Path(ray.get(r)), out,
+                    tracker.finish(keys[r], lambda r=r: Path(ray.get(r)), out,
                                    failures)
                 fill()
             tracker.running = 0

@@ -104,7 +104,7 @@ def test_the_eta_falls_from_the_estimates_while_runs_go():
         tracker.start("b")
         clock[0] += 40
         assert tracker.eta_seconds() == 35.0  # (20 + 20 + 30) / 2
-        tracker.finish("a", 100.0, lambda: None, [], [])
+        tracker.finish("a", lambda: None, [], [])
         tracker.start("c")
         clock[0] += 10
         assert tracker.eta_seconds() == 15.0  # (10 + 20) / 2
